@@ -85,6 +85,8 @@ class MPS:
     collision_restitution: float = 0.2  # -, coefficient of restitution of the collision model
     dtype: str = "float64"  # "float64" | "float32"
     skin: float = 0.3  # l0, extra neighbour-list radius (positions may move this much between lists)
+    energy_jump: float = 1.0  # -, stop if the fluid's kinetic energy rises faster than this times
+    #                           P_ref = M (g + A omega^2) u_ref over 10 steps (0 = no check; see mps/run.py)
 
 
 @dataclass(frozen=True)
@@ -270,6 +272,7 @@ def validate(cfg: Config) -> None:
     _range(0.0 < m2.collision_distance < 1.0, "mps.collision_distance", m2.collision_distance, "0 < d < 1 (l0)")
     _range(0.0 <= m2.collision_restitution <= 1.0, "mps.collision_restitution", m2.collision_restitution, "0 <= e <= 1")
     _range(0.0 <= m2.skin <= 1.0, "mps.skin", m2.skin, "0 <= skin <= 1 (l0)")
+    _range(m2.energy_jump >= 0.0, "mps.energy_jump", m2.energy_jump, ">= 0 (0 = no kinetic-energy check)")
     if ini.kind == "column":
         _range(t.shape == "box", "initial.kind", ini.kind, "'column' needs tank.shape = 'box'")
         _range(0 < ini.column_width <= t.width, "initial.column_width", ini.column_width, f"0 < w <= tank.width = {t.width:g} m")

@@ -43,6 +43,19 @@ class RunError(RuntimeError):
 
 
 PPE_STALL_STEPS = 10  # consecutive unconverged PPE solves that stop a run
+CHECK_EVERY = 10  # steps between the speed and kinetic-energy checks
+
+
+def power_bound(cfg: C.Config, mass: float) -> float:
+    """P_ref = M (g + A omega^2) u_ref [W]: an upper bound on how fast the liquid can gain kinetic energy.
+
+    The liquid gains kinetic energy from gravity (at most M g |mean w| <= M g u_ref) and from the
+    wall's work (at most |F| |v_tank| with |F| <= M (g + A omega^2) and |v_tank| <= A omega <= u_ref);
+    u_ref = sqrt(2 g h) + A omega (Config.velocity_scale).  A rise of kinetic energy faster than
+    mps.energy_jump * P_ref over CHECK_EVERY steps is energy out of nothing: a blow-up.  Measured on
+    the 2D and 3D runs of BENCHMARKS.md the largest legitimate rise is under 5 % of this bound."""
+    w = 2 * math.pi * cfg.motion.frequency
+    return mass * (cfg.fluid.g + cfg.motion.amplitude * w * w) * cfg.velocity_scale
 
 
 # ----------------------------------------------------------------------------- configuration
@@ -348,6 +361,8 @@ class Simulation:
             except ImportError:
                 bar = None
         speed_limit = 10.0 * cfg.velocity_scale
+        p_ref = power_bound(cfg, summary["liquid_mass_kg"])
+        ke_last = None  # (t, kinetic energy) at the previous check
         stalled = 0  # consecutive steps whose PPE ended at its iteration limit above its tolerance
         wall0 = time.perf_counter()
         step0 = self.step_no
@@ -380,11 +395,22 @@ class Simulation:
                                 f"{self.step_no}, t = {self.t:.6g} s: the run diverged or mps.ppe_maxiter is too small")
                     else:
                         stalled = 0
-                    if self.step_no % 10 == 0:
+                    if self.step_no % CHECK_EVERY == 0:
                         vmax = self.backend.max_fluid_speed(self.state)
                         if not vmax <= speed_limit:
                             raise RunError(f"fluid speed {vmax:.3g} m/s above {speed_limit:.3g} m/s (10 u_ref) at step "
                                            f"{self.step_no}, t = {self.t:.6g} s: the run diverged")
+                        if cfg.mps.energy_jump > 0:
+                            ke_now = self.backend.kinetic_energy(self.state) * self.scale
+                            if ke_last is not None:
+                                rise, span = ke_now - ke_last[1], self.t - ke_last[0]
+                                if not rise <= cfg.mps.energy_jump * p_ref * span:
+                                    raise RunError(
+                                        f"kinetic energy jumped from {ke_last[1]:.4g} J to {ke_now:.4g} J in {span:.3g} s "
+                                        f"(rise {rise / span:.4g} W > mps.energy_jump * P_ref = "
+                                        f"{cfg.mps.energy_jump * p_ref:.4g} W) at step {self.step_no}, t = {self.t:.6g} s: "
+                                        f"the run diverged")
+                            ke_last = (self.t, ke_now)
                     if self.step_no % cfg.output.force_every == 0:
                         times.append(self.t)
                         forces.append(f)

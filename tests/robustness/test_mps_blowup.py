@@ -77,3 +77,55 @@ def test_ppe_not_converging_stops_the_run(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "failed" and s["steps"] == 10
     assert len(_rows(out / "forces.csv")) == 1 + 9
+
+
+def test_kinetic_energy_jump_is_detected(tmp_path, monkeypatch):
+    """A uniform 3 m/s kick given to the liquid inside step 20 (after the pressure correction, as a
+    bug in a stage would) adds 0.5 M (3 m/s)^2 = 360 J, far above what gravity and the wall can
+    supply in 10 steps (mps.run.power_bound), while no particle exceeds the speed limit (10 u_ref):
+    the kinetic-energy check stops the run at step 20 and names it."""
+    sim = Simulation(_cfg())
+    real = sim.backend.correct
+
+    def correct(st):
+        real(st)
+        if sim.step_no == 19:  # inside step 20
+            st.vel[np.flatnonzero(st.fluid), 0] += 3.0
+
+    monkeypatch.setattr(sim.backend, "correct", correct)
+    out = prepare_run_dir(tmp_path / "run", False)
+    with pytest.raises(RunError) as e:
+        sim.run(out, progress=False)
+    msg = str(e.value)
+    assert "kinetic energy jumped" in msg and "at step 20, t = 0.03 s" in msg, msg
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "failed" and s["message"] == msg and s["steps"] == 20
+
+
+def test_kinetic_energy_check_can_be_turned_off(tmp_path, monkeypatch):
+    """The same kick with mps.energy_jump = 0 is not caught at step 20 (the speed check alone)."""
+    cfg = resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.03, "energy_jump": 0.0},
+                                               "time": {"t_end": 0.0315, "output_interval": 0.0}}])
+    sim = Simulation(cfg)
+    real = sim.backend.correct
+
+    def correct(st):
+        real(st)
+        if sim.step_no == 19:
+            st.vel[np.flatnonzero(st.fluid), 0] += 3.0
+
+    monkeypatch.setattr(sim.backend, "correct", correct)
+    res = sim.run(prepare_run_dir(tmp_path / "run", False), progress=False)
+    assert res.summary["status"] == "completed" and res.summary["steps"] == 21
+
+
+def test_power_bound_exceeds_the_measured_kinetic_energy_rise():
+    """The bound of the check, for the paper's tank at 1.2 Hz (M = 80.7 kg): about 1.93 kW.  The
+    fastest rise measured in the 1 cm 2D runs of BENCHMARKS.md is 0.41 J per 10 steps of 0.5 ms
+    (82 W), so the check has a margin of ~20 over real sloshing."""
+    from mps.run import power_bound
+    cfg = resolve_config("cylinder_sway_2d", [])
+    p = power_bound(cfg, 80.7)
+    w = 2 * np.pi * 1.2
+    assert p == pytest.approx(80.7 * (9.81 + 0.015 * w * w) * (np.sqrt(2 * 9.81 * 0.235) + 0.015 * w), rel=1e-12)
+    assert p > 20 * 82.0
