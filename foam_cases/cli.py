@@ -2,7 +2,9 @@
 
 Every bad input ends in one line on stderr naming the key and what is allowed, exit status 2,
 and nothing written.  A missing OpenFOAM gives one line and exit status 3; a failed OpenFOAM
-stage (mesh, smoke test, solver) gives the message and the log's tail, exit status 1.
+stage (mesh, smoke test, solver) gives the message and the log's tail, exit status 1.  SIGINT or
+SIGTERM makes interFoam write its fields and stop (exit status 130); ``run --resume RUN_DIR``
+continues from the latest complete time folder.
 """
 from __future__ import annotations
 
@@ -35,7 +37,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--res", help="coarse | medium | fine (foam.res)")
     r.add_argument("--mesh", help="castellated | ogrid (foam.mesh)")
     r.add_argument("--np", type=int, help="MPI processes (foam.np)")
-    r.add_argument("--out", type=Path, required=True, help="run folder (must be new or empty)")
+    r.add_argument("--out", type=Path, help="run folder (must be new or empty); required unless --resume")
+    r.add_argument("--resume", type=Path, metavar="RUN_DIR",
+                   help="continue the run in RUN_DIR from its latest complete time folder (its config.toml; no other options)")
     r.add_argument("--force", action="store_true", help="replace the contents of a non-empty --out")
     r.add_argument("--skip-smoke-test", action="store_true",
                    help="skip the at-rest smoke test (only for meshes already tested, e.g. in the test suite)")
@@ -72,8 +76,43 @@ def cmd_cases() -> int:
     return 0
 
 
-def cmd_run(a: argparse.Namespace) -> int:
+def cmd_resume(a: argparse.Namespace) -> int:
+    given = [f"--{k.replace('_', '-')}" for k, v in vars(a).items()
+             if k not in ("command", "resume") and v not in (None, False)]
+    if given:
+        print(f"foam_cases: error: --resume takes the configuration from RUN_DIR/config.toml; drop {', '.join(given)}",
+              file=sys.stderr)
+        return 2
     try:
+        runner.check_resumable(a.resume)
+    except (config.ConfigError, runner.RunFolderError) as e:
+        print(f"foam_cases: error: {e}", file=sys.stderr)
+        return 2
+    if openfoam.find() is None:
+        print(f"foam_cases: {openfoam.missing_message()}", file=sys.stderr)
+        return 3
+    try:
+        s = runner.resume(a.resume)
+    except (config.ConfigError, runner.RunFolderError) as e:
+        print(f"foam_cases: error: {e}", file=sys.stderr)
+        return 2
+    except openfoam.FoamInterrupted as e:
+        print(f"foam_cases: {str(e).splitlines()[0]}; continue with: python -m foam_cases run --resume {a.resume}",
+              file=sys.stderr)
+        return 130
+    except (openfoam.FoamError, OSError, RuntimeError) as e:
+        print(f"foam_cases: run failed: {e}", file=sys.stderr)
+        return 1
+    print(f"[foam_cases] {s['status']}: t = {s.get('simulated_time_s', float('nan')):g} s reached; results in {a.resume}")
+    return 0 if s["status"] == "completed" else 1
+
+
+def cmd_run(a: argparse.Namespace) -> int:
+    if a.resume is not None:
+        return cmd_resume(a)
+    try:
+        if a.out is None:
+            raise config.ConfigError("foam_cases run needs --out DIR (or --resume RUN_DIR)")
         ov = overrides(a)
         if ov.get("case") == "hydrostatic_cylinder_2d" and a.amplitude:
             raise config.ConfigError("motion.amplitude: hydrostatic_cylinder_2d keeps the tank at rest; omit --amplitude")
@@ -92,6 +131,10 @@ def cmd_run(a: argparse.Namespace) -> int:
     except runner.SmokeTestFailed as e:
         print(f"foam_cases: refusing the production run: {e}", file=sys.stderr)
         return 1
+    except openfoam.FoamInterrupted as e:
+        print(f"foam_cases: {str(e).splitlines()[0]}; continue with: python -m foam_cases run --resume {out}",
+              file=sys.stderr)
+        return 130
     except (openfoam.FoamError, OSError, RuntimeError) as e:
         print(f"foam_cases: run failed: {e}", file=sys.stderr)
         return 1

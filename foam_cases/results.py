@@ -24,10 +24,22 @@ _NUM = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?(?:nan|inf)",
 
 
 def force_files(case: Path) -> list[Path]:
-    """``postProcessing/forces/<start time>/force.dat`` (v1912+); older releases: forces.dat."""
+    """``postProcessing/forces/<start time>/force.dat`` (v1912+; older releases: forces.dat), in the
+    order they were written.  A run resumed twice from the same time finds ``force.dat`` there and
+    writes ``force_<time>.dat`` beside it: within one start time, files go by modification time."""
     root = Path(case) / "postProcessing" / "forces"
-    found = sorted(root.glob("*/force.dat")) or sorted(root.glob("*/forces.dat"))
-    return sorted(found, key=lambda p: float(p.parent.name))
+    found = sorted(root.glob("*/force.dat")) + sorted(root.glob("*/force_*.dat"))
+    if not found:
+        found = sorted(root.glob("*/forces.dat")) + sorted(root.glob("*/forces_*.dat"))
+
+    def key(p: Path):
+        try:
+            t = float(p.parent.name)
+        except ValueError:
+            t = float("inf")
+        return (t, p.stat().st_mtime_ns, p.name != "force.dat")
+
+    return sorted(found, key=key)
 
 
 def read_force_dat(path: Path) -> np.ndarray:

@@ -16,6 +16,7 @@ forces gathered so far; nothing is removed.
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import re
@@ -30,7 +31,7 @@ from pathlib import Path
 from . import case as casemod
 from . import mesh as meshmod
 from . import openfoam, results
-from .config import Config, to_toml
+from .config import Config, load, to_toml
 
 
 class SmokeTestFailed(RuntimeError):
@@ -144,7 +145,9 @@ def run(cfg: Config, out: Path, *, force: bool = False, smoke: bool | None = Non
                      "cell_size_m": cfg.cell_size, "np": np_}
     t_wall0 = time.perf_counter()
     case_dir = out / "case"
+    stop = openfoam.StopRequest()
     try:
+        stop.__enter__()
         mesh = meshmod.build(cfg.foam.mesh, cfg.tank.radius, cfg.tank.length, cfg.tank.fill, cfg.cell_size, dim)
         log(f"[foam_cases] {cfg.case}: {mesh.kind} mesh, h = {mesh.cell_size * 1000:g} mm, {mesh.n_cells} cells"
             + (f" ({mesh.cells_per_section} per section)" if dim == 3 else ""))
@@ -183,25 +186,232 @@ def run(cfg: Config, out: Path, *, force: bool = False, smoke: bool | None = Non
             + f" (logs in {case_dir})")
         if np_ > 1:
             openfoam.run(["decomposePar", "-force"], case_dir, "decomposePar")
-            wall = openfoam.run(["interFoam"], case_dir, "interFoam", np=np_, timeout=timeout)
-            openfoam.run(["reconstructPar"], case_dir, "reconstructPar")
-        else:
-            wall = openfoam.run(["interFoam"], case_dir, "interFoam", timeout=timeout)
-        st = results.log_stats(case_dir / "log.interFoam")
-        summary.update(_speed(st, wall, mesh.n_cells, cfg.time.t_end))
-        summary["status"] = "completed" if st["completed"] else "incomplete"
-        if cfg.foam.vtk:
-            summary["snapshots"] = _vtk(case_dir, out)
+        wall = openfoam.run(["interFoam"], case_dir, "interFoam", np=np_, timeout=timeout, stop=stop, solver=True)
+        _after_solver(cfg, out, case_dir, summary, wall, "interFoam", stop)
     except (openfoam.FoamError, SmokeTestFailed, OSError, RuntimeError) as e:
-        summary["status"] = "failed"
-        summary["error"] = str(e).splitlines()[0]
-        st = results.log_stats(case_dir / "log.interFoam")
-        if st["time_steps"]:
-            summary.update(_speed(st, float("nan"), summary.get("cells", 0), cfg.time.t_end))
-        _finish(cfg, out, case_dir, scale, summary, t_wall0)
+        _failed(cfg, out, case_dir, scale, summary, t_wall0, e, "interFoam")
         raise
+    finally:
+        stop.__exit__(None, None, None)
     _finish(cfg, out, case_dir, scale, summary, t_wall0)
     return summary
+
+
+def _after_solver(cfg: Config, out: Path, case_dir: Path, summary: dict, wall: float, log: str,
+                  stop: "openfoam.StopRequest", new_times: bool = False) -> None:
+    """Reconstruct (parallel), status from the solver log, VTK snapshots."""
+    if cfg.foam.np > 1:
+        openfoam.run(["reconstructPar", *(["-newTimes"] if new_times else [])], case_dir, "reconstructPar")
+    st = results.log_stats(case_dir / f"log.{log}")
+    summary.update(_speed(st, wall, summary.get("cells", 0), cfg.time.t_end))
+    reached = st["last_time"] >= cfg.time.t_end * (1 - 1e-6)
+    summary["status"] = "completed" if st["completed"] and reached else "incomplete"
+    if cfg.foam.vtk:
+        summary["snapshots"] = _vtk(case_dir, out)
+
+
+def _failed(cfg: Config, out: Path, case_dir: Path, scale: float, summary: dict, t_wall0: float,
+            e: Exception, log: str) -> None:
+    """summary.json and forces.csv of a run that stopped: ``interrupted`` (a signal; resumable) or
+    ``failed`` (the reason, and the log's tail in the exception)."""
+    if isinstance(e, openfoam.FoamInterrupted):
+        summary["status"] = "interrupted"
+        summary["error"] = (f"{str(e).splitlines()[0]}; continue with: python -m foam_cases run --resume {out}")
+    else:
+        summary["status"] = "failed"
+        summary["error"] = str(e).splitlines()[0]
+    st = results.log_stats(case_dir / f"log.{log}")
+    if st["time_steps"]:
+        summary.update(_speed(st, float("nan"), summary.get("cells", 0), cfg.time.t_end))
+    _finish(cfg, out, case_dir, scale, summary, t_wall0)
+
+
+# --------------------------------------------------------------------------- resume
+FOOTER = "// ************************************************************************* //"
+REQUIRED_FIELDS = ("alpha.water", "U", "p_rgh")
+
+
+def time_dirs(root: Path) -> list[tuple[float, Path]]:
+    """The numeric time folders under ``root`` (a case or a processor folder), in time order."""
+    out = []
+    for p in Path(root).iterdir() if Path(root).is_dir() else []:
+        if p.is_dir():
+            try:
+                t = float(p.name)
+            except ValueError:
+                continue
+            if t == t and t != float("inf"):
+                out.append((t, p))
+    return sorted(out)
+
+
+def time_dir_complete(d: Path, t: float) -> bool:
+    """All solution fields present and every file ends with OpenFOAM's footer (a solver killed
+    while writing leaves a file cut short or missing); t > 0 also needs ``uniform/time``."""
+    if not all((d / f).is_file() for f in REQUIRED_FIELDS):
+        return False
+    if t > 0 and not (d / "uniform" / "time").is_file():
+        return False
+    for f in d.rglob("*"):
+        if f.is_file():
+            try:
+                with open(f, "rb") as fh:
+                    fh.seek(max(0, f.stat().st_size - 200))
+                    tail = fh.read().decode("ascii", errors="replace").rstrip()
+            except OSError:
+                return False
+            if not tail.endswith(FOOTER):
+                return False
+    return True
+
+
+def latest_complete_time(case_dir: Path, np_: int) -> tuple[float, list[str]]:
+    """The latest time written completely (in every processor folder when np > 1).  Later,
+    incomplete time folders are renamed ``incomplete-<time>`` (kept, but invisible to OpenFOAM's
+    ``startFrom latestTime``); returns the time and the renamed folders."""
+    roots = [case_dir / f"processor{i}" for i in range(np_)] if np_ > 1 else [case_dir]
+    for r in roots:
+        if not r.is_dir():
+            raise RunFolderError(f"--resume: {r} is missing (a parallel run keeps its state in processor folders)")
+    per_root = [{f"{t:.12g}": (t, p) for t, p in time_dirs(r)} for r in roots]
+    names = set(per_root[0])
+    for d in per_root[1:]:
+        names &= set(d)
+    times = sorted((per_root[0][n][0], n) for n in names)
+    chosen = None
+    for t, n in reversed(times):
+        if all(time_dir_complete(d[n][1], t) for d in per_root):
+            chosen = (t, n)
+            break
+    if chosen is None:
+        raise RunFolderError(f"--resume: no complete time folder in {case_dir} (not even 0); start again with --force")
+    moved = []
+    for d in per_root:
+        for n, (t, p) in d.items():
+            if t > chosen[0]:
+                dest = p.with_name(f"incomplete-{p.name}")
+                k = 1
+                while dest.exists():
+                    dest, k = p.with_name(f"incomplete-{p.name}.{k}"), k + 1
+                p.rename(dest)
+                moved.append(str(dest.relative_to(case_dir)))
+    return chosen[0], sorted(moved)
+
+
+def _set_control(case_dir: Path, **entries: str) -> None:
+    """Set top-level entries of ``system/controlDict`` (our own template: one line each)."""
+    cd = case_dir / "system" / "controlDict"
+    text = cd.read_text()
+    for key, value in entries.items():
+        text, n = re.subn(rf"(?m)^{key}\s+[^;\n]+;", f"{key:<15s} {value};", text)
+        if n != 1:
+            raise RunFolderError(f"--resume: {cd} has no single '{key}' line to change")
+    cd.write_text(text)
+
+
+def resume_legs(t0: float, t_end: float, write_dt: float) -> list[tuple[float, float]]:
+    """(end time, write interval) of each interFoam call of a resume from ``t0``.
+
+    OpenFOAM counts write times from the start time, so a restart from a time off the write grid
+    (the time a signal stopped the solver) would shift every later write.  A first, short leg runs
+    to the next grid time and writes there; the second goes on to t_end on the original grid."""
+    k = t0 / write_dt
+    if abs(k - round(k)) <= 1e-6 * max(1.0, k):
+        return [(t_end, write_dt)]
+    t_grid = min(math.ceil(k) * write_dt, t_end)
+    legs = [(t_grid, t_grid - t0)]
+    if t_grid < t_end * (1 - 1e-9):
+        legs.append((t_end, write_dt))
+    return legs
+
+
+def check_resumable(out: Path) -> Config:
+    """The configuration of the run folder ``out``, if interFoam has run there; else RunFolderError
+    (or ConfigError for a bad config.toml).  Needs no OpenFOAM."""
+    out = Path(out)
+    if not (out / "config.toml").is_file():
+        raise RunFolderError(f"--resume {out}: no config.toml there (not a foam_cases run folder)")
+    cfg = load(out / "config.toml")
+    case_dir = out / "case"
+    if not (case_dir / "log.interFoam").is_file() or not (case_dir / "system" / "controlDict").is_file():
+        raise RunFolderError(f"--resume {out}: interFoam never started there (the mesh or the smoke test stopped "
+                             f"the run); start it again with --force")
+    return cfg
+
+
+def resume(out: Path, *, argv: list[str] | None = None, timeout: float | None = None, log=print) -> dict:
+    """Continue the interFoam run in the run folder ``out`` from its latest complete time folder,
+    with the configuration in ``out/config.toml``.  The resumed solver writes its own log
+    (``case/log.interFoam.resumeK``) and force file (``postProcessing/forces/<time>/``);
+    forces.csv is rebuilt from all of them, later rows replacing earlier ones from the restart time on."""
+    out = Path(out)
+    case_dir = out / "case"
+    cfg = check_resumable(out)
+    if openfoam.find() is None:
+        raise openfoam.FoamError(openfoam.missing_message())
+    try:
+        summary = json.loads((out / "summary.json").read_text())
+    except (OSError, ValueError):
+        summary = {"case": cfg.case, "dim": cfg.dim, "mesh": cfg.foam.mesh, "cell_size_m": cfg.cell_size, "np": cfg.foam.np}
+    scale = summary.get("force_scale")
+    if not isinstance(scale, (int, float)):
+        mesh = meshmod.build(cfg.foam.mesh, cfg.tank.radius, cfg.tank.length, cfg.tank.fill, cfg.cell_size, cfg.dim)
+        scale = cfg.tank.length / mesh.thickness if cfg.dim == 2 else 1.0
+        summary.update({"cells": mesh.n_cells, "force_scale": scale})
+    t_wall0 = time.perf_counter()
+    t0, moved = latest_complete_time(case_dir, cfg.foam.np)
+    k = 1
+    while (case_dir / f"log.interFoam.resume{k}").exists():
+        k += 1
+    logname = f"interFoam.resume{k}"
+    entry = {"from_time_s": t0, "log": f"case/log.{logname}", "moved_aside": moved,
+             "command_line": list(sys.argv if argv is None else argv),
+             "started_utc": datetime.now(timezone.utc).isoformat(timespec="seconds")}
+    summary.setdefault("resumes", []).append(entry)
+    summary.pop("error", None)
+    _record_resume(out, entry)
+    if t0 >= cfg.time.t_end * (1 - 1e-6):
+        log(f"[foam_cases] {out}: already at t = {t0:g} s = time.t_end; nothing to run")
+        entry["note"] = "nothing to run: the latest complete time is time.t_end"
+        summary["status"] = "completed"
+        _finish(cfg, out, case_dir, scale, summary, t_wall0)
+        return summary
+    legs = resume_legs(t0, cfg.time.t_end, cfg.write_interval)
+    entry["legs"] = [{"end_time_s": e, "write_interval_s": w} for e, w in legs]
+    log(f"[foam_cases] resuming {cfg.case} from t = {t0:g} s to {cfg.time.t_end:g} s"
+        + (f" on {cfg.foam.np} processes" if cfg.foam.np > 1 else "")
+        + (f"; incomplete time folders moved aside: {', '.join(moved)}" if moved else "")
+        + f" (log {case_dir / ('log.' + logname)})")
+    summary["status"] = "running"
+    _write_json(out / "summary.json", summary)
+    stop = openfoam.StopRequest()
+    try:
+        stop.__enter__()
+        wall = 0.0
+        for i, (t_stop, w) in enumerate(legs):
+            _set_control(case_dir, startFrom="latestTime", endTime=f"{t_stop:.12g}", writeInterval=f"{w:.12g}")
+            name = logname if i == len(legs) - 1 else f"{logname}.to-grid"
+            wall += openfoam.run(["interFoam"], case_dir, name, np=cfg.foam.np, timeout=timeout, stop=stop, solver=True)
+        _after_solver(cfg, out, case_dir, summary, wall, logname, stop, new_times=True)
+        summary["wall_time_note"] = "wall time and speed of the last resumed part only"
+    except (openfoam.FoamError, OSError, RuntimeError) as e:
+        _failed(cfg, out, case_dir, scale, summary, t_wall0, e, logname)
+        raise
+    finally:
+        stop.__exit__(None, None, None)
+        _set_control(case_dir, endTime="$tEnd", writeInterval="$writeDt")
+    _finish(cfg, out, case_dir, scale, summary, t_wall0)
+    return summary
+
+
+def _record_resume(out: Path, entry: dict) -> None:
+    path = out / "provenance.json"
+    try:
+        prov = json.loads(path.read_text())
+    except (OSError, ValueError):
+        prov = {}
+    prov.setdefault("resumes", []).append({k: entry[k] for k in ("from_time_s", "command_line", "started_utc")})
+    _write_json(path, prov)
 
 
 def _speed(st: dict, wall: float, cells: int, t_end: float) -> dict:

@@ -120,3 +120,29 @@ def test_mps_cli_rejects(args, rc, words, finished_run, tmp_path):
     assert len(lines) == 1 and words in lines[0], p.stderr
     assert not (tmp_path / "x").exists()
     assert {f.name: f.read_bytes() for f in finished_run.iterdir() if f.is_file()} == before
+
+
+FOAM_RESUME = [
+    (["--resume", "{tmp}/nonexistent"], "no config.toml"),
+    (["--resume", "{tmp}/never"], "interFoam never started"),  # a config.toml, no case/log.interFoam
+    (["--resume", "{tmp}/never", "--t-end", "2"], "drop --t-end"),
+    (["--resume", "{tmp}/never", "--out", "{tmp}/x"], "drop --out"),
+    (["--resume", "{tmp}/badcfg"], "foam.res"),  # a config.toml carrying an injection attempt
+    ([], "needs --out"),
+]
+
+
+@pytest.mark.parametrize("args, words", FOAM_RESUME, ids=[w for _, w in FOAM_RESUME])
+def test_foam_resume_rejects(args, words, tmp_path):
+    """Bad --resume targets are refused before OpenFOAM is looked for; nothing in them changes."""
+    (tmp_path / "never").mkdir()
+    (tmp_path / "never" / "config.toml").write_text('case = "cylinder_sway_2d"\n')
+    (tmp_path / "badcfg" / "case").mkdir(parents=True)
+    (tmp_path / "badcfg" / "config.toml").write_text('case = "cylinder_sway_2d"\n[foam]\nres = "coarse; #codeStream"\n')
+    (tmp_path / "badcfg" / "case" / "log.interFoam").write_text("")
+    before = sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*"))
+    p = run("foam_cases", "run", *[a.format(tmp=tmp_path) for a in args])
+    assert p.returncode == 2, (p.returncode, p.stderr)
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("foam_cases: error:") and words in lines[0], p.stderr
+    assert sorted(str(p.relative_to(tmp_path)) for p in tmp_path.rglob("*")) == before
