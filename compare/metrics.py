@@ -438,3 +438,68 @@ def start_impulse(t, y, span_s: float) -> float:
     m = t <= span_s
     tt = np.concatenate([[0.0], t[m]])
     return float(np.sum(y[m] * np.diff(tt)))
+
+
+@dataclass(frozen=True)
+class FreeDecay:
+    """Free oscillation of a record after t0: ``frequency`` [Hz], the refined spectral peak near the
+    guess (the damped frequency, what a record shows: for a decaying tone the peak sits at w_d);
+    ``damping_ratio`` zeta and ``amplitude`` [N] at t0 from a straight-line fit of ln |extremum| of
+    each half cycle against its time, ln a - zeta w t'; ``natural`` = frequency / sqrt(1 - zeta^2);
+    ``crossings``: the frequency from the mean period between upward zero crossings (a check that
+    needs no spectrum); ``half_cycles`` used by the envelope fit; ``cycles`` in the window."""
+    frequency: float
+    natural: float
+    damping_ratio: float
+    amplitude: float
+    crossings: float | None
+    half_cycles: int
+    t0: float
+    t1: float
+    cycles: float
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def free_decay(t, y, t0: float, f_guess: float, t1: float | None = None) -> FreeDecay:
+    """Frequency, damping and amplitude of the free oscillation in y over [t0, t1] (default: to the
+    end), e.g. the force of a tank that has stopped (``motion.stop_time``).
+
+    y is low-passed at 2.5 f_guess (zero-phase, so no frequency shift; against particle noise), its
+    mean removed.  The frequency is the spectral peak within f_guess (1 +- 0.5)
+    (``dominant_frequency``), which other modes do not bias once they are a few bins away (the
+    second mode of the half-full cylinder is at 1.85 f_1).  The envelope is the largest |y| of each
+    half cycle between zero crossings; higher modes ripple it, and the fit over all half cycles
+    averages that out (checked on linear theory in the tests)."""
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    t1 = float(t[-1]) if t1 is None else float(t1)
+    if not is_uniform(t):
+        t, y = uniform(t, y)
+    yl = lowpass(t, y, 2.5 * f_guess)
+    sel = (t >= t0) & (t <= t1)
+    tw, yw = t[sel] - t0, yl[sel]
+    if tw.size < 20 or tw[-1] * f_guess < 2.0:
+        raise ValueError(f"free_decay: need at least 2 periods of 1/{f_guess:g} s after t0 = {t0:g} s")
+    yw = yw - yw.mean()
+    f = dominant_frequency(tw, yw, None, f_min=0.5 * f_guess)
+    if not (0.5 * f_guess < f < 1.5 * f_guess):
+        raise ValueError(f"free_decay: no spectral peak within {0.5 * f_guess:g}-{1.5 * f_guess:g} Hz")
+    sgn = np.signbit(yw)
+    cross = np.flatnonzero(sgn[:-1] != sgn[1:]) + 1  # first sample after each zero crossing
+    tp, ap = [], []
+    for a, b in zip(cross[:-1], cross[1:]):
+        k = a + int(np.argmax(np.abs(yw[a:b])))
+        tp.append(tw[k])
+        ap.append(abs(yw[k]))
+    if len(tp) < 3:
+        raise ValueError("free_decay: fewer than 3 half cycles in the window")
+    slope, icept = np.polyfit(tp, np.log(ap), 1)
+    zeta = float(-slope / (2 * math.pi * f))
+    up = np.flatnonzero((yw[:-1] < 0) & (yw[1:] >= 0))
+    tc = tw[up] - yw[up] * (tw[up + 1] - tw[up]) / (yw[up + 1] - yw[up])
+    crossings = float((len(tc) - 1) / (tc[-1] - tc[0])) if len(tc) >= 3 else None
+    return FreeDecay(frequency=float(f), natural=float(f / math.sqrt(max(1e-12, 1 - zeta * zeta))),
+                     damping_ratio=zeta, amplitude=float(math.exp(icept)), crossings=crossings,
+                     half_cycles=len(tp), t0=float(t0), t1=float(t1), cycles=float(tw[-1] * f))

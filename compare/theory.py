@@ -303,11 +303,17 @@ def force_phase(modes: Modes, frequency_hz, zeta=0.0) -> np.ndarray:
 
 # --------------------------------------------------------------------------- start-up transient
 
-def tank_motion(t, amplitude: float, frequency: float, ramp_time: float = 0.0):
+def tank_motion(t, amplitude: float, frequency: float, ramp_time: float = 0.0, stop_time: float = 0.0):
     """x_T, x_T', x_T'' [m, m/s, m/s^2] of x = A r(t) sin(2 pi f t), r the ramp of SPEC 2 /
     ``mps.physics.motion`` (r = (1 - cos(pi t / T_r))/2 for t < T_r, else 1; T_r = 0: impulsive).
-    Zero for t < 0."""
+    Zero for t < 0.  With stop_time > 0 the tank holds still from ``motion.stop_instant`` on."""
     t = np.asarray(t, dtype=float)
+    moving = np.ones_like(t, dtype=bool)
+    if stop_time > 0.0:
+        from mps.physics.motion import stop_instant
+        ts = stop_instant(stop_time, frequency, ramp_time)
+        moving = t < ts
+        t = np.where(moving, t, ts)
     w = 2.0 * math.pi * frequency
     if ramp_time > 0.0:
         a = math.pi / ramp_time
@@ -322,11 +328,11 @@ def tank_motion(t, amplitude: float, frequency: float, ramp_time: float = 0.0):
     x = amplitude * r * s
     v = amplitude * (r1 * s + r * w * c)
     acc = amplitude * (r2 * s + 2.0 * r1 * w * c - r * w * w * s)
-    return np.where(pos, x, 0.0), np.where(pos, v, 0.0), np.where(pos, acc, 0.0)
+    return np.where(pos, x, 0.0), np.where(pos & moving, v, 0.0), np.where(pos & moving, acc, 0.0)
 
 
 def force_history(modes: Modes, t, amplitude: float, frequency: float, length: float = 1.0,
-                  ramp_time: float = 0.0, zeta=0.0):
+                  ramp_time: float = 0.0, zeta=0.0, stop_time: float = 0.0):
     """Linear force history F_x(t) [N] for t > 0 from rest, x_T as in ``tank_motion``.
 
     Solves w_n'' + 2 zeta_n omega_n w_n' + omega_n^2 w_n = -x_T'' from rest (u_n = x_T + w_n at rest),
@@ -341,7 +347,7 @@ def force_history(modes: Modes, t, amplitude: float, frequency: float, length: f
     wn = modes.omega
     m = modes.modal_mass
     m_rigid = modes.liquid_mass - m.sum()
-    if ramp_time <= 0.0 and np.all(zeta == 0.0):
+    if ramp_time <= 0.0 and np.all(zeta == 0.0) and stop_time <= 0.0:
         if resonant_mode(modes, w) is not None:
             raise ValueError("undamped impulsive start at an exact resonance: force grows without bound")
         f = modes.liquid_mass * w * w * amplitude * np.real(transfer(modes, w))[0] * np.sin(w * t)
@@ -351,7 +357,7 @@ def force_history(modes: Modes, t, amplitude: float, frequency: float, length: f
     from scipy.integrate import solve_ivp
 
     def rhs(tt, y):
-        _, _, acc = tank_motion(tt, amplitude, frequency, ramp_time)
+        _, _, acc = tank_motion(tt, amplitude, frequency, ramp_time, stop_time)
         wv, wd = y[: len(wn)], y[len(wn):]
         return np.concatenate([wd, -acc - 2.0 * zeta * wn * wd - wn ** 2 * wv])
 
@@ -366,7 +372,7 @@ def force_history(modes: Modes, t, amplitude: float, frequency: float, length: f
     for j in range(2 * len(wn)):
         ys[:, j] = np.interp(t_eval, sol.t, sol.y[j])
     wv, wd = ys[:, : len(wn)], ys[:, len(wn):]
-    _, _, acc = tank_motion(t, amplitude, frequency, ramp_time)
+    _, _, acc = tank_motion(t, amplitude, frequency, ramp_time, stop_time)
     wdd = -acc[:, None] - 2.0 * zeta * wn * wd - wn ** 2 * wv
     f = -modes.liquid_mass * acc - wdd @ m
     impulse = -length * m_rigid * amplitude * w if ramp_time <= 0.0 else 0.0

@@ -28,7 +28,9 @@ def template_dir(dim: int) -> Path:
 
 
 def motion_kind(cfg: Config) -> str:
-    return "oscillatingLinearMotion" if cfg.motion.ramp_time == 0 else "tabulated6DoFMotion"
+    """oscillatingLinearMotion for the paper's impulsive, endless sway; a table otherwise."""
+    plain = cfg.motion.ramp_time == 0 and cfg.motion.stop_time == 0
+    return "oscillatingLinearMotion" if plain else "tabulated6DoFMotion"
 
 
 def parameters(cfg: Config, mesh: Mesh, *, static: bool, t_end: float, write_interval: float,
@@ -81,7 +83,7 @@ def motion_table(cfg: Config, t_end: float) -> str:
     m = cfg.motion
     dt = min(1e-3, 1.0 / (400.0 * m.frequency))
     n = math.ceil((t_end + 0.1) / dt) + 1  # the table must outlast the end time
-    rows = [f"({i * dt:.9g} (({sway_displacement(i * dt, m.amplitude, m.frequency, m.ramp_time):.12g} 0 0) (0 0 0)))"
+    rows = [f"({i * dt:.9g} (({sway_displacement(i * dt, m.amplitude, m.frequency, m.ramp_time, m.stop_time):.12g} 0 0) (0 0 0)))"
             for i in range(n)]
     return f"{n}\n(\n" + "\n".join(rows) + "\n)\n"
 
@@ -90,7 +92,7 @@ def assemble(cfg: Config, mesh: Mesh, dest: Path, params: dict, msh: Path | None
     """Copy the template to ``dest`` and write caseParameters (+ motion table, + mesh file)."""
     shutil.copytree(template_dir(cfg.dim), dest)
     header = (f"case {cfg.case}: R = {cfg.tank.radius:g} m, L = {cfg.tank.length:g} m, fill = {cfg.tank.fill:g}, "
-              f"A = {cfg.motion.amplitude:g} m, f = {cfg.motion.frequency:g} Hz, ramp = {cfg.motion.ramp_time:g} s\n"
+              f"A = {cfg.motion.amplitude:g} m, f = {cfg.motion.frequency:g} Hz, ramp = {cfg.motion.ramp_time:g} s, stop = {cfg.motion.stop_time:g} s\n"
               f"mesh {mesh.kind}, h = {mesh.cell_size:g} m, {mesh.n_cells} cells")
     (dest / "system" / "caseParameters").write_text(dictionary.write_parameters(params, header))
     if params["motionFunction"] == "tabulated6DoFMotion":

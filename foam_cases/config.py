@@ -42,6 +42,8 @@ class Motion:
     amplitude: float = 0.015  # m, sway amplitude A of x(t) = A r(t) sin(2 pi f t)
     frequency: float = 1.2  # Hz, f
     ramp_time: float = 0.0  # s, 0 = impulsive start (paper eq. 9); > 0: r(t) = (1 - cos(pi t/T))/2
+    stop_time: float = 0.0  # s, 0 = sway forever; > 0: the tank stops at its first crest after this time
+    #                         (velocity zero there) and stays put: a free-decay run (natural frequency)
 
 
 @dataclass(frozen=True)
@@ -276,6 +278,8 @@ def validate(cfg: Config) -> None:
     _range(0 <= m.amplitude < t.radius, "motion.amplitude", m.amplitude, f"0 <= A < tank.radius = {t.radius:g} m")
     _range(0 < m.frequency <= 100, "motion.frequency", m.frequency, "0 < f <= 100 Hz")
     _range(0 <= m.ramp_time <= tm.t_end, "motion.ramp_time", m.ramp_time, f"0 <= ramp_time <= time.t_end = {tm.t_end:g} s")
+    _range(m.stop_time == 0 or m.stop_time >= m.ramp_time, "motion.stop_time", m.stop_time,
+           f"0 (never) or >= motion.ramp_time = {m.ramp_time:g} s")
     _range(0 < fl.rho <= 1e5, "fluid.rho", fl.rho, "0 < rho <= 1e5 kg/m^3")
     _range(0 < fl.nu <= 1, "fluid.nu", fl.nu, "0 < nu <= 1 m^2/s")
     _range(0 <= fl.g <= 100, "fluid.g", fl.g, "0 <= g <= 100 m/s^2")

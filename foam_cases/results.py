@@ -59,14 +59,15 @@ def read_force_dat(path: Path) -> np.ndarray:
     return np.array(rows, dtype=float).reshape(-1, 4)
 
 
-def forces_table(case: Path, scale: float, amplitude: float, frequency: float, ramp_time: float) -> np.ndarray:
+def forces_table(case: Path, scale: float, amplitude: float, frequency: float, ramp_time: float,
+                 stop_time: float = 0.0) -> np.ndarray:
     """(n, 5) array t, x_tank, Fx, Fy, Fz: forces scaled by ``scale``; later files win on overlap."""
     data = np.zeros((0, 4))
     for f in force_files(case):
         new = read_force_dat(f)
         if new.size:
             data = np.vstack([data[data[:, 0] < new[0, 0]], new])
-    x = np.array([sway_displacement(t, amplitude, frequency, ramp_time) for t in data[:, 0]])
+    x = np.array([sway_displacement(t, amplitude, frequency, ramp_time, stop_time) for t in data[:, 0]])
     return np.column_stack([data[:, 0], x, data[:, 1:4] * scale])
 
 

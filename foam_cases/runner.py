@@ -430,7 +430,7 @@ def _finish(cfg: Config, out: Path, case_dir: Path, scale: float, summary: dict,
     """forces.csv from whatever force.dat holds, then summary.json (also after a failure)."""
     m = cfg.motion
     try:
-        table = results.forces_table(case_dir, scale, m.amplitude, m.frequency, m.ramp_time)
+        table = results.forces_table(case_dir, scale, m.amplitude, m.frequency, m.ramp_time, m.stop_time)
     except (OSError, ValueError):
         table = None
     if table is not None and len(table):

@@ -38,6 +38,8 @@ class Motion:
     amplitude: float = 0.015  # m, sway amplitude A of x(t) = A r(t) sin(2 pi f t)
     frequency: float = 1.2  # Hz, f
     ramp_time: float = 0.0  # s, 0 = impulsive start; > 0: r(t) = (1 - cos(pi t / T)) / 2 for t < T
+    stop_time: float = 0.0  # s, 0 = sway forever; > 0: the tank stops at its first crest after this time
+    #                         (velocity zero there) and stays put: a free-decay run (natural frequency)
 
 
 @dataclass(frozen=True)
@@ -247,6 +249,8 @@ def validate(cfg: Config) -> None:
     _range(m.amplitude >= 0, "motion.amplitude", m.amplitude, ">= 0 m")
     _range(m.frequency > 0, "motion.frequency", m.frequency, "> 0 Hz")
     _range(m.ramp_time >= 0, "motion.ramp_time", m.ramp_time, ">= 0 s")
+    _range(m.stop_time == 0 or m.stop_time >= m.ramp_time, "motion.stop_time", m.stop_time,
+           f"0 (never) or >= motion.ramp_time = {m.ramp_time:g} s")
     _range(fl.rho > 0, "fluid.rho", fl.rho, "> 0 kg/m^3")
     _range(fl.nu >= 0, "fluid.nu", fl.nu, ">= 0 m^2/s")
     _range(fl.g >= 0, "fluid.g", fl.g, ">= 0 m/s^2")

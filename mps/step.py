@@ -67,9 +67,9 @@ class StepInfo:
 
 def tank_motion(cfg: Config, t: float) -> tuple[float, float, float]:
     m = cfg.motion
-    return (motion.sway_displacement(t, m.amplitude, m.frequency, m.ramp_time),
-            motion.sway_velocity(t, m.amplitude, m.frequency, m.ramp_time),
-            motion.sway_acceleration(t, m.amplitude, m.frequency, m.ramp_time))
+    return (motion.sway_displacement(t, m.amplitude, m.frequency, m.ramp_time, m.stop_time),
+            motion.sway_velocity(t, m.amplitude, m.frequency, m.ramp_time, m.stop_time),
+            motion.sway_acceleration(t, m.amplitude, m.frequency, m.ramp_time, m.stop_time))
 
 
 def advance(backend, st, cfg: Config, t: float) -> StepInfo:

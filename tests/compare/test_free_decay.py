@@ -1,0 +1,73 @@
+"""Free-decay runs (motion.stop_time): the stopping motion, and the free-oscillation fit that reads a
+natural frequency and a damping ratio off a force record."""
+import math
+
+import numpy as np
+import pytest
+
+from compare import metrics, theory as th
+from mps.physics import motion
+
+
+def test_stop_instant_is_the_first_crest_after_stop_time():
+    f = 1.2
+    assert motion.stop_instant(0.0, f, 0.0) == 0.0
+    ts = motion.stop_instant(2.0, f, 0.0)
+    assert ts >= 2.0 and ts - 2.0 < 0.5 / f + 1e-12
+    assert math.cos(2 * math.pi * f * ts) == pytest.approx(0.0, abs=1e-12)
+    assert motion.stop_instant(ts, f, 0.0) == pytest.approx(ts)  # on a crest already: stops there
+    assert motion.stop_instant(0.1, f, 1.0) >= 1.0  # never inside the ramp
+
+
+def test_stopped_tank_holds_its_displacement():
+    A, f, stop = 0.015, 1.2, 2.0
+    ts = motion.stop_instant(stop, f, 0.0)
+    x_s = motion.sway_displacement(ts, A, f, 0.0)
+    assert abs(x_s) == pytest.approx(A)
+    for t in (ts, ts + 0.3, ts + 5.0):
+        assert motion.sway_displacement(t, A, f, 0.0, stop) == x_s
+        assert motion.sway_velocity(t, A, f, 0.0, stop) == 0.0
+        assert motion.sway_acceleration(t, A, f, 0.0, stop) == 0.0
+    e = 1e-7  # displacement and velocity are continuous through the stop
+    assert motion.sway_displacement(ts - e, A, f, 0.0, stop) == pytest.approx(x_s, abs=1e-9)
+    assert motion.sway_velocity(ts - e, A, f, 0.0, stop) == pytest.approx(0.0, abs=1e-6)
+    t = np.linspace(0, 4, 801)
+    x, v, a = th.tank_motion(t, A, f, 0.5, stop)
+    for ti, xi, vi, ai in zip(t, x, v, a):
+        assert xi == pytest.approx(motion.sway_displacement(ti, A, f, 0.5, stop), abs=1e-15)
+        assert vi == pytest.approx(motion.sway_velocity(ti, A, f, 0.5, stop), abs=1e-14)
+        assert ai == pytest.approx(motion.sway_acceleration(ti, A, f, 0.5, stop), abs=1e-13)
+
+
+def test_free_decay_fit_recovers_a_noisy_damped_tone():
+    """30 N at 1.19 Hz, zeta = 0.02, on a 5 N offset, plus 20 N rms white noise (particle-force-like)
+    and a 5 N tone at 2.3 Hz (a higher mode), sampled every 0.5 ms for 6 s."""
+    rng = np.random.default_rng(3)
+    t = np.arange(0, 6, 5e-4)
+    fd, z = 1.19, 0.02
+    wn = 2 * math.pi * fd / math.sqrt(1 - z * z)
+    y = 5 + 30 * np.exp(-z * wn * t) * np.cos(2 * math.pi * fd * t + 0.7) + 5 * np.sin(2 * math.pi * 2.3 * t)
+    y += rng.normal(0, 20, t.size)
+    r = metrics.free_decay(t, y, 0.0, 1.2)
+    assert r.frequency == pytest.approx(fd, rel=2e-3)
+    assert r.damping_ratio == pytest.approx(z, abs=3e-3)
+    # the 2.3 Hz tone (17 % of the decaying one) ripples the half-cycle extrema the envelope is
+    # fitted to: the amplitude carries ~5 % of that ripple, frequency and damping do not
+    assert r.amplitude == pytest.approx(30, rel=0.1)
+    assert r.crossings == pytest.approx(fd, rel=1e-2)
+
+
+def test_free_decay_of_linear_theory_gives_its_first_mode():
+    """Linear theory of the paper's tank, swayed 2 s at 1.0 Hz and stopped: the fitted frequency of
+    the free force is the first natural frequency f1 (higher modes carry ~2 % of the sloshing mass)."""
+    theo = th.cylinder_theory(0.235, 0.5, n_modes=4)
+    m = theo.modes
+    f1 = math.sqrt(m.kappa[0] * m.g) / (2 * math.pi)
+    t = np.arange(0, 8, 1e-3)
+    fx, _ = th.force_history(m, t, 0.015, 1.0, length=0.94, ramp_time=0.5, stop_time=2.0)
+    ts = motion.stop_instant(2.0, 1.0, 0.5)
+    r = metrics.free_decay(t, fx, ts + 0.5, f1)
+    assert f1 == pytest.approx(1.19731, rel=1e-4)
+    assert r.frequency == pytest.approx(f1, rel=2e-3)
+    assert abs(r.damping_ratio) < 2e-3  # no damping in the theory
+    assert r.crossings == pytest.approx(f1, rel=2e-3)
