@@ -72,8 +72,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--strict", action="store_true", help="exit 1 if any verdict is FAIL")
     s.set_defaults(func=_score)
 
-    from . import orchestrate
+    from . import natural, orchestrate
     orchestrate.add_parser(sub)
+    natural.add_parser(sub)
     return p
 
 
