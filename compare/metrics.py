@@ -447,12 +447,15 @@ class FreeDecay:
     ``damping_ratio`` zeta and ``amplitude`` [N] at t0 from a straight-line fit of ln |extremum| of
     each half cycle against its time, ln a - zeta w t'; ``natural`` = frequency / sqrt(1 - zeta^2);
     ``crossings``: the frequency from the mean period between upward zero crossings (a check that
-    needs no spectrum); ``half_cycles`` used by the envelope fit; ``cycles`` in the window."""
+    needs no spectrum); ``early``: the frequency from the first four half cycles alone (where the
+    amplitude is largest: a solver whose frequency drifts as the motion dies out shows it here);
+    ``half_cycles`` used by the envelope fit; ``cycles`` in the window."""
     frequency: float
     natural: float
     damping_ratio: float
     amplitude: float
     crossings: float | None
+    early: float | None
     half_cycles: int
     t0: float
     t1: float
@@ -495,6 +498,8 @@ def free_decay(t, y, t0: float, f_guess: float, t1: float | None = None) -> Free
         ap.append(abs(yw[k]))
     if len(tp) < 3:
         raise ValueError("free_decay: fewer than 3 half cycles in the window")
+    zc = tw[cross - 1] - yw[cross - 1] * (tw[cross] - tw[cross - 1]) / (yw[cross] - yw[cross - 1])
+    early = float(2.0 / (zc[4] - zc[0])) if len(zc) >= 5 else None
     slope, icept = np.polyfit(tp, np.log(ap), 1)
     zeta = float(-slope / (2 * math.pi * f))
     up = np.flatnonzero((yw[:-1] < 0) & (yw[1:] >= 0))
@@ -502,4 +507,4 @@ def free_decay(t, y, t0: float, f_guess: float, t1: float | None = None) -> Free
     crossings = float((len(tc) - 1) / (tc[-1] - tc[0])) if len(tc) >= 3 else None
     return FreeDecay(frequency=float(f), natural=float(f / math.sqrt(max(1e-12, 1 - zeta * zeta))),
                      damping_ratio=zeta, amplitude=float(math.exp(icept)), crossings=crossings,
-                     half_cycles=len(tp), t0=float(t0), t1=float(t1), cycles=float(tw[-1] * f))
+                     early=early, half_cycles=len(tp), t0=float(t0), t1=float(t1), cycles=float(tw[-1] * f))

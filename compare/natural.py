@@ -43,7 +43,7 @@ def analyse(run: Run, skip_periods: float = 0.5) -> dict:
     r = metrics.free_decay(run.t, run.fx, ts + skip_periods / f1, f1)
     return {"run": str(run.path), "solver": run.label, "dim": run.dim, "resolution_m": run.resolution,
             "stop_instant_s": ts, "theory_f1_Hz": f1, "frequency_Hz": r.frequency,
-            "deviation": r.frequency / f1 - 1.0, "crossings_Hz": r.crossings, "damping_ratio": r.damping_ratio,
+            "deviation": r.frequency / f1 - 1.0, "crossings_Hz": r.crossings, "early_Hz": r.early, "damping_ratio": r.damping_ratio,
             "amplitude_N": r.amplitude, "cycles": r.cycles, "window_s": [r.t0, r.t1]}
 
 
@@ -69,12 +69,14 @@ def main(args) -> int:
         print(json.dumps(rows, indent=2))
         return 0
     print(f"linear theory f1 = {rows[0]['theory_f1_Hz']:.5f} Hz (R, fill of the first run)")
-    print(f"{'solver':9s} {'res mm':>7s} {'f [Hz]':>9s} {'vs theory':>9s} {'crossings':>9s} {'zeta':>7s} "
-          f"{'amp [N]':>8s} {'cycles':>6s}  run")
+    print(f"{'solver':9s} {'res mm':>7s} {'f [Hz]':>9s} {'vs theory':>9s} {'crossings':>9s} {'early':>7s} "
+          f"{'vs theory':>9s} {'zeta':>7s} {'amp [N]':>8s} {'cycles':>6s}  run")
     for d in rows:
         res = f"{d['resolution_m'] * 1000:g}" if d["resolution_m"] else "?"
         cr = f"{d['crossings_Hz']:.4f}" if d["crossings_Hz"] else "-"
-        print(f"{d['solver']:9s} {res:>7s} {d['frequency_Hz']:9.4f} {100 * d['deviation']:+8.2f}% {cr:>9s} "
+        ea = (f"{d['early_Hz']:7.4f} {100 * (d['early_Hz'] / d['theory_f1_Hz'] - 1):+8.2f}%" if d["early_Hz"]
+              else f"{'-':>7s} {'-':>9s}")
+        print(f"{d['solver']:9s} {res:>7s} {d['frequency_Hz']:9.4f} {100 * d['deviation']:+8.2f}% {cr:>9s} {ea} "
               f"{d['damping_ratio']:7.4f} {d['amplitude_N']:8.1f} {d['cycles']:6.1f}  {d['run']}")
     return 0
 
