@@ -71,3 +71,29 @@ def test_free_decay_of_linear_theory_gives_its_first_mode():
     assert r.frequency == pytest.approx(f1, rel=2e-3)
     assert abs(r.damping_ratio) < 2e-3  # no damping in the theory
     assert r.crossings == pytest.approx(f1, rel=2e-3)
+
+
+def test_free_decay_command_reads_a_run_folder(tmp_path):
+    """`python -m compare free-decay` on a run folder whose forces.csv is linear theory's free decay."""
+    import json
+    import subprocess
+    import sys
+
+    theo = th.cylinder_theory(0.235, 0.5, n_modes=4)
+    t = np.arange(0, 8, 1e-3)
+    fx, _ = th.force_history(theo.modes, t, 0.015, 1.0, length=0.94, ramp_time=0.5, stop_time=2.0)
+    run = tmp_path / "mps_fd"
+    run.mkdir()
+    (run / "config.toml").write_text('case = "cylinder_sway_2d"\n[motion]\namplitude = 0.015\nfrequency = 1.0\n'
+                                     'ramp_time = 0.5\nstop_time = 2.0\n[mps]\ndx = 0.01\ndim = 2\n')
+    with open(run / "forces.csv", "w") as fh:
+        fh.write("t,x_tank,Fx,Fy,Fz\n")
+        for ti, fi in zip(t[1:], fx[1:]):
+            fh.write(f"{ti:.6f},{motion.sway_displacement(ti, 0.015, 1.0, 0.5, 2.0):.9g},{fi:.9g},0,-800\n")
+    p = subprocess.run([sys.executable, "-m", "compare", "free-decay", "--runs", str(run), "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    (row,) = json.loads(p.stdout)
+    assert row["solver"] == "MPS" and row["stop_instant_s"] == pytest.approx(2.25)
+    assert row["frequency_Hz"] == pytest.approx(row["theory_f1_Hz"], rel=2e-3)
+    assert abs(row["damping_ratio"]) < 2e-3

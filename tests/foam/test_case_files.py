@@ -113,3 +113,24 @@ def test_retype_patches(tmp_path):
     t = b.read_text()
     assert re.search(r"walls\s*\{\s*type\s+wall;\s*physicalType\s+wall;", t)
     assert t.count("type empty;") == 2
+
+
+def test_stop_time_tabulates_a_tank_that_stops():
+    """motion.stop_time: the table follows the shared formula and holds still after the stop."""
+    from mps.physics.motion import stop_instant
+    cfg, m, p = _params(motion={"stop_time": 2.0, "frequency": 1.0}, time={"t_end": 4.0})
+    assert p["motionFunction"] == "tabulated6DoFMotion"
+    text = case.motion_table(cfg, 4.0)
+    rows = re.findall(r"^\(([-0-9.e+]+) \(\(([-0-9.e+]+) 0 0\) \(0 0 0\)\)\)$", text, flags=re.M)
+    t = np.array([float(r[0]) for r in rows])
+    x = np.array([float(r[1]) for r in rows])
+    ts = stop_instant(2.0, 1.0, 0.0)
+    assert ts == pytest.approx(2.25)
+    ref = np.array([sway_displacement(ti, 0.015, 1.0, 0.0, 2.0) for ti in t])
+    assert np.max(np.abs(x - ref)) < 1e-12
+    assert np.all(x[t >= ts] == pytest.approx(0.015, abs=1e-12))
+
+
+def test_stop_time_inside_the_ramp_is_refused():
+    with pytest.raises(config.ConfigError, match="motion.stop_time"):
+        config.from_dict({"case": "cylinder_sway_2d", "motion": {"ramp_time": 1.0, "stop_time": 0.5}})
