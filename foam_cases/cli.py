@@ -76,6 +76,25 @@ def cmd_cases() -> int:
     return 0
 
 
+def _solve(call, out) -> tuple[dict | None, int]:
+    """(summary, 0) from ``call()``, or (None, exit status) after one message on stderr."""
+    try:
+        return call(), 0
+    except (config.ConfigError, runner.RunFolderError) as e:
+        print(f"foam_cases: error: {e}", file=sys.stderr)
+        return None, 2
+    except runner.SmokeTestFailed as e:
+        print(f"foam_cases: refusing the production run: {e}", file=sys.stderr)
+        return None, 1
+    except openfoam.FoamInterrupted as e:
+        print(f"foam_cases: {str(e).splitlines()[0]}; continue with: python -m foam_cases run --resume {out}",
+              file=sys.stderr)
+        return None, 130
+    except (openfoam.FoamError, OSError, RuntimeError) as e:
+        print(f"foam_cases: run failed: {e}", file=sys.stderr)
+        return None, 1
+
+
 def cmd_resume(a: argparse.Namespace) -> int:
     given = [f"--{k.replace('_', '-')}" for k, v in vars(a).items()
              if k not in ("command", "resume") and v not in (None, False)]
@@ -91,18 +110,9 @@ def cmd_resume(a: argparse.Namespace) -> int:
     if openfoam.find() is None:
         print(f"foam_cases: {openfoam.missing_message()}", file=sys.stderr)
         return 3
-    try:
-        s = runner.resume(a.resume)
-    except (config.ConfigError, runner.RunFolderError) as e:
-        print(f"foam_cases: error: {e}", file=sys.stderr)
-        return 2
-    except openfoam.FoamInterrupted as e:
-        print(f"foam_cases: {str(e).splitlines()[0]}; continue with: python -m foam_cases run --resume {a.resume}",
-              file=sys.stderr)
-        return 130
-    except (openfoam.FoamError, OSError, RuntimeError) as e:
-        print(f"foam_cases: run failed: {e}", file=sys.stderr)
-        return 1
+    s, rc = _solve(lambda: runner.resume(a.resume), a.resume)
+    if s is None:
+        return rc
     print(f"[foam_cases] {s['status']}: t = {s.get('simulated_time_s', float('nan')):g} s reached; results in {a.resume}")
     return 0 if s["status"] == "completed" else 1
 
@@ -126,18 +136,9 @@ def cmd_run(a: argparse.Namespace) -> int:
     if openfoam.find() is None:
         print(f"foam_cases: {openfoam.missing_message()}", file=sys.stderr)
         return 3
-    try:
-        s = runner.run(cfg, out, force=a.force, smoke=False if a.skip_smoke_test else None)
-    except runner.SmokeTestFailed as e:
-        print(f"foam_cases: refusing the production run: {e}", file=sys.stderr)
-        return 1
-    except openfoam.FoamInterrupted as e:
-        print(f"foam_cases: {str(e).splitlines()[0]}; continue with: python -m foam_cases run --resume {out}",
-              file=sys.stderr)
-        return 130
-    except (openfoam.FoamError, OSError, RuntimeError) as e:
-        print(f"foam_cases: run failed: {e}", file=sys.stderr)
-        return 1
+    s, rc = _solve(lambda: runner.run(cfg, out, force=a.force, smoke=False if a.skip_smoke_test else None), out)
+    if s is None:
+        return rc
     cs = s.get("cell_steps_per_second")
     print(f"[foam_cases] {s['status']}: {s.get('cells')} cells, {s.get('time_steps')} steps, "
           f"{s.get('wall_time_s', float('nan')):.1f} s wall"
