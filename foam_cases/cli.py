@@ -77,7 +77,11 @@ def cmd_cases() -> int:
 
 
 def _solve(call, out) -> tuple[dict | None, int]:
-    """(summary, 0) from ``call()``, or (None, exit status) after one message on stderr."""
+    """(summary, 0) from ``call()``, or (None, exit status) after one message on stderr; 3 when
+    OpenFOAM is not installed (checked after the input, so bad input says so without OpenFOAM)."""
+    if openfoam.find() is None:
+        print(f"foam_cases: {openfoam.missing_message()}", file=sys.stderr)
+        return None, 3
     try:
         return call(), 0
     except (config.ConfigError, runner.RunFolderError) as e:
@@ -107,9 +111,6 @@ def cmd_resume(a: argparse.Namespace) -> int:
     except (config.ConfigError, runner.RunFolderError) as e:
         print(f"foam_cases: error: {e}", file=sys.stderr)
         return 2
-    if openfoam.find() is None:
-        print(f"foam_cases: {openfoam.missing_message()}", file=sys.stderr)
-        return 3
     s, rc = _solve(lambda: runner.resume(a.resume), a.resume)
     if s is None:
         return rc
@@ -133,9 +134,6 @@ def cmd_run(a: argparse.Namespace) -> int:
     except (config.ConfigError, runner.RunFolderError) as e:
         print(f"foam_cases: error: {e}", file=sys.stderr)
         return 2
-    if openfoam.find() is None:
-        print(f"foam_cases: {openfoam.missing_message()}", file=sys.stderr)
-        return 3
     s, rc = _solve(lambda: runner.run(cfg, out, force=a.force, smoke=False if a.skip_smoke_test else None), out)
     if s is None:
         return rc
