@@ -304,31 +304,21 @@ def force_phase(modes: Modes, frequency_hz, zeta=0.0) -> np.ndarray:
 # --------------------------------------------------------------------------- start-up transient
 
 def tank_motion(t, amplitude: float, frequency: float, ramp_time: float = 0.0, stop_time: float = 0.0):
-    """x_T, x_T', x_T'' [m, m/s, m/s^2] of x = A r(t) sin(2 pi f t), r the ramp of SPEC 2 /
-    ``mps.physics.motion`` (r = (1 - cos(pi t / T_r))/2 for t < T_r, else 1; T_r = 0: impulsive).
-    Zero for t < 0.  With stop_time > 0 the tank holds still from ``motion.stop_instant`` on."""
+    """x_T, x_T', x_T'' [m, m/s, m/s^2] of the tank, element by element from the solvers' own
+    ``mps.physics.motion`` (x = A r(t) sin(2 pi f t), its ramp and its stop): one source for the
+    formula.  Zero for t < 0."""
+    from mps.physics import motion
+
     t = np.asarray(t, dtype=float)
-    moving = np.ones_like(t, dtype=bool)
-    if stop_time > 0.0:
-        from mps.physics.motion import stop_instant
-        ts = stop_instant(stop_time, frequency, ramp_time)
-        moving = t < ts
-        t = np.where(moving, t, ts)
-    w = 2.0 * math.pi * frequency
-    if ramp_time > 0.0:
-        a = math.pi / ramp_time
-        on = t < ramp_time
-        r = np.where(on, 0.5 * (1.0 - np.cos(a * t)), 1.0)
-        r1 = np.where(on, 0.5 * a * np.sin(a * t), 0.0)
-        r2 = np.where(on, 0.5 * a * a * np.cos(a * t), 0.0)
-    else:
-        r, r1, r2 = np.ones_like(t), np.zeros_like(t), np.zeros_like(t)
-    pos = t >= 0.0
-    s, c = np.sin(w * t), np.cos(w * t)
-    x = amplitude * r * s
-    v = amplitude * (r1 * s + r * w * c)
-    acc = amplitude * (r2 * s + 2.0 * r1 * w * c - r * w * w * s)
-    return np.where(pos, x, 0.0), np.where(pos & moving, v, 0.0), np.where(pos & moving, acc, 0.0)
+    flat = t.reshape(-1)
+    out = np.zeros((3, flat.size))
+    for k, ti in enumerate(flat):
+        if ti >= 0.0:
+            out[0, k] = motion.sway_displacement(ti, amplitude, frequency, ramp_time, stop_time)
+            out[1, k] = motion.sway_velocity(ti, amplitude, frequency, ramp_time, stop_time)
+            out[2, k] = motion.sway_acceleration(ti, amplitude, frequency, ramp_time, stop_time)
+    x, v, acc = (o.reshape(t.shape) for o in out)
+    return x, v, acc
 
 
 def force_history(modes: Modes, t, amplitude: float, frequency: float, length: float = 1.0,
