@@ -264,26 +264,16 @@ class Simulation:
         pairs and is rebuilt again at the same steps as in the uninterrupted run (bit-identical
         forces).  The CUDA backend reorders particles at each rebuild; there the list is rebuilt from
         the checkpoint positions (still within skin / 2 of every pair, so correct, but not bit-identical)."""
-        st = self.backend.create(ck.host, self.prm)
-        st.box = self.state.box  # divergence test against the initial extent, as in the original run
-        if hasattr(st, "pos_at_list"):
-            st.pos[:] = ck.pos_at_list
-            self.backend.ensure_neighbours(st, force=True)
-            st.pos[:] = ck.host.pos
-        st.n_builds = int(ck.header["neighbour_builds"])
-        self.state = st
+        self.state = self.backend.restore(ck.host, self.prm, ck.pos_at_list, int(ck.header["neighbour_builds"]),
+                                          self.state.box)
         self.t = ck.t
         self.step_no = ck.step
-
-    def _pos_at_list(self, st) -> np.ndarray:
-        a = getattr(st, "pos_at_list", None)
-        return a.copy() if a is not None else self.backend.snapshot(st).pos
 
     def write_checkpoint(self, run_dir: Path, iters, sched: dict) -> Path:
         host = self.backend.snapshot(self.state)
         header = {"step": self.step_no, "t": self.t, "config_hash": self.config_hash(), "case": self.cfg.case,
                   "backend": self.backend.name, "neighbour_builds": int(self.state.n_builds), **sched}
-        return ckpt.save(run_dir, host, self._pos_at_list(self.state), iters, header)
+        return ckpt.save(run_dir, host, self.backend.list_positions(self.state), iters, header)
 
     # -- the loop ------------------------------------------------------------------------
     def run(self, run_dir: Path | None = None, argv=None, t_end: float | None = None, progress=None,

@@ -98,4 +98,30 @@ class Backend:
     def solve_ppe(self, st) -> tuple[int, float]: ...
     def finish_pressure(self, st, a_tank): ...
     def correct(self, st): ...
-    def tank_force(self, st) -> np.ndarray: ...
+    def tank_force(self, st) -> tuple[np.ndarray, np.ndarray]: ...
+
+    # diagnostics (what the run loop reads every output step; host scalars) -------------
+    def kinetic_energy(self, st) -> float:
+        """0.5 rho V0 sum |u|^2 over the fluid particles [J, or J/m in 2D]."""
+        raise NotImplementedError
+
+    def max_fluid_speed(self, st) -> float:
+        """Largest fluid particle speed [m/s]."""
+        raise NotImplementedError
+
+    def n_surface(self, st) -> int:
+        """Number of fluid particles flagged free surface."""
+        raise NotImplementedError
+
+    # checkpoint state ------------------------------------------------------------------
+    def list_positions(self, st) -> np.ndarray:
+        """(N, 3) positions the current neighbour list was built from, in the original particle
+        order: what a checkpoint stores so that a resumed run rebuilds the same list."""
+        raise NotImplementedError
+
+    def restore(self, host: HostParticles, prm: StepParams, list_positions: np.ndarray, n_builds: int,
+                box) -> object:
+        """A state continuing a checkpoint: particles ``host``, the neighbour list built from
+        ``list_positions`` where the backend can (bit-identical resume), ``n_builds`` lists built so far
+        and ``box`` the initial extent of the original run (its divergence test)."""
+        raise NotImplementedError

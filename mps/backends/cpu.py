@@ -147,3 +147,18 @@ class CPUBackend(Backend):
     def max_fluid_speed(self, st):
         v = st.vel[st.fluid]
         return float(np.sqrt(np.max(np.sum(v.astype(np.float64) ** 2, axis=1)))) if v.size else 0.0
+
+    # -- checkpoint state ----------------------------------------------------------------
+    def list_positions(self, st) -> np.ndarray:
+        return st.pos_at_list.copy()
+
+    def restore(self, host, prm, list_positions, n_builds, box):
+        """The list is rebuilt from the positions it was built from before the checkpoint, so it has
+        the same pairs and is rebuilt at the same steps as in the uninterrupted run (bit-identical)."""
+        st = CPUState(host, prm, self.dtype)
+        st.box = box
+        st.pos[:] = list_positions
+        self.ensure_neighbours(st, force=True)
+        st.pos[:] = host.pos
+        st.n_builds = int(n_builds)
+        return st

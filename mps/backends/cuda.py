@@ -240,15 +240,18 @@ class CUDABackend(Backend):
     # -- state -------------------------------------------------------------------------
     def create(self, host: HostParticles, prm: StepParams) -> CUDAState:
         st = CUDAState(self, host, prm)
-        f = self.f
+        self._init_constants(st)
+        self.ensure_neighbours(st, force=True)
+        return st
+
+    def _init_constants(self, st):
+        f, prm = self.f, st.prm
         st.c = {  # stage constants, cast on the host to the run's float type
             k: f(getattr(prm, k)) for k in (
                 "dt", "rho", "nu", "re_n", "re_lap", "n0", "lap_scale", "d_over_n0", "fmag0",
                 "alpha", "beta", "delta", "beta_wall", "gamma", "restitution")}
         st.c["coll_d2"] = f(prm.collision_dist * prm.collision_dist)
         st.c["g"] = f(prm.g)
-        self.ensure_neighbours(st, force=True)
-        return st
 
     def _unpermute(self, st, a: np.ndarray) -> np.ndarray:
         oid = st.d_origid.copy_to_host()
@@ -477,3 +480,17 @@ class CUDABackend(Backend):
     def n_surface(self, st) -> int:
         """Number of fluid particles on the free surface (a device reduction; no array copy)."""
         return int(round(self._sums(st)[14]))
+
+    # -- checkpoint state ----------------------------------------------------------------
+    def list_positions(self, st) -> np.ndarray:
+        return self.host_array(st, "pos_list")
+
+    def restore(self, host, prm, list_positions, n_builds, box):
+        """Particles are reordered at every rebuild, so the list is rebuilt from the checkpoint's
+        positions (still within skin / 2 of every pair: correct, but not bit-identical to a straight run)."""
+        st = CUDAState(self, host, prm)
+        st.box = box
+        self._init_constants(st)
+        self.ensure_neighbours(st, force=True)
+        st.n_builds = int(n_builds)
+        return st
