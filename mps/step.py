@@ -25,6 +25,17 @@ particles take from the fluid, -rho V0 sum du_coll / dt, is added as well.  At r
 liquid has settled, in motion F = m g - dP/dt (momentum balance of the liquid).  The step also
 returns the direct integral of the wall-particle pressures, sum_w P_w A_w n_w, as an independent
 check of the same load.
+
+When the reaction formula is exact.  It needs the fluid-fluid part of the pressure force to cancel
+pair by pair, i.e. a gradient whose pair term is antisymmetric in (i, j) with equal particle
+volumes: eq. (4)'s (P_i + P_j) form (the paper's, used now) and any other sum form
+F_ij = -F_ji (e.g. (P_i + P_j - 2 P_min) with a pair-symmetric P_min).  It is NOT exact for the
+corrected gradients (P_j - P_i) C_i of Khayyer & Gotoh 2011 or Duan et al. 2018 (C_i differs
+between i and j, the pair terms do not cancel) nor for any form with a per-particle
+(not pair-symmetric) shift such as the neighbourhood minimum P_min,i of CMPS: for those the load
+is the wall-pressure integral, which needs no pairwise cancellation (a scheme option that uses
+such a gradient must report ``force_wall_pressure`` as the force; both columns stay in the run
+folder for the cross-check).  The viscous and collision terms are pairwise as written.
 """
 from __future__ import annotations
 

@@ -1,10 +1,12 @@
-"""CPU backend: numba.njit(parallel=True) loops of :mod:`cpu_kernels` on numpy arrays."""
+"""CPU backend: the ``numba.njit(parallel=True)`` loops of :mod:`cpu_kernels` (over the bodies of
+:mod:`bodies`) on numpy arrays."""
 from __future__ import annotations
 
 import numba
 import numpy as np
 
 from . import cpu_kernels as K
+from .bodies import consts
 from .base import Backend, DivergenceError, HostParticles, StepParams
 
 
@@ -14,6 +16,7 @@ class CPUState:
     def __init__(self, h: HostParticles, prm: StepParams, dtype):
         f = dtype
         self.prm = prm
+        self.c = consts(prm)  # the stages' constants (float64: see bodies' precision policy)
         self.pos = h.pos.astype(f, copy=True)
         self.vel = h.vel.astype(f, copy=True)
         self.p = h.p.astype(f, copy=True)
@@ -62,7 +65,7 @@ class CPUBackend(Backend):
 
     # -- stages --------------------------------------------------------------------------
     def move_walls(self, st, x_tank, v_tank):
-        K.move_walls(st.pos, st.vel, st.ptype, st.ref, x_tank, v_tank)
+        K.move_walls(st.pos, st.vel, st.ptype, st.ref, float(x_tank), float(v_tank))
 
     def ensure_neighbours(self, st, force=False):
         """Rebuild the list when forced or when any particle moved more than skin/2 since the last
@@ -82,29 +85,23 @@ class CPUBackend(Backend):
         return True
 
     def predict(self, st, g_vec):
-        p = st.prm
-        K.viscous_predict(st.pos, st.vel, st.ptype, st.ptr, st.idx, p.re_lap, p.lap_scale, p.nu,
-                          g_vec[0], g_vec[1], g_vec[2], p.dt, st.vel_tmp, st.fvisc)
+        K.predict(st.pos, st.vel, st.ptype, st.ptr, st.idx, st.c, float(g_vec[0]), float(g_vec[1]), float(g_vec[2]),
+                  st.vel_tmp, st.fvisc)
         st.vel, st.vel_tmp = st.vel_tmp, st.vel
 
     def collide(self, st):
-        K.collide(st.pos, st.vel, st.ptype, st.ptr, st.idx, st.prm.collision_dist, st.prm.restitution, st.vel_tmp,
-                  st.dv_coll)
+        K.collide(st.pos, st.vel, st.ptype, st.ptr, st.idx, st.c, st.vel_tmp, st.dv_coll)
         st.vel, st.vel_tmp = st.vel_tmp, st.vel
 
     def move_fluid(self, st):
-        K.move_fluid(st.pos, st.vel, st.ptype, st.prm.dt)
+        K.move_fluid(st.pos, st.vel, st.ptype, st.c)
 
     def density_and_surface(self, st):
-        p = st.prm
-        K.number_density(st.pos, st.ptr, st.idx, p.re_n, st.n)
-        K.surface_flags(st.pos, st.ptype, st.n, st.ptr, st.idx, p.re_n, p.d_over_n0, p.n0, p.fmag0,
-                        p.alpha, p.beta, p.delta, p.beta_wall, st.surf, st.fmag)
+        K.number_density(st.pos, st.ptr, st.idx, st.c.re_n, st.n)
+        K.surface_flags(st.pos, st.ptype, st.n, st.ptr, st.idx, st.c, st.surf, st.fmag)
 
     def assemble_ppe(self, st):
-        p = st.prm
-        K.assemble_ppe(st.pos, st.vel, st.ptype, st.surf, st.n, st.ptr, st.idx, p.re_n, p.re_lap,
-                       p.d_over_n0, p.lap_scale, p.n0, p.gamma, p.rho, p.dt, st.diag, st.vals, st.rhs)
+        K.assemble_ppe(st.pos, st.vel, st.ptype, st.surf, st.n, st.ptr, st.idx, st.c, st.diag, st.vals, st.rhs)
 
     def solve_ppe(self, st):
         # warm start from the last pressure; Dirichlet rows are identity with b = 0
@@ -117,13 +114,10 @@ class CPUBackend(Backend):
         return int(it), float(res)
 
     def finish_pressure(self, st, a_tank):
-        p = st.prm
-        K.finish_pressure(st.p, st.ptype, st.surf, st.parent, st.pos, p.rho, 0.0, -p.g, a_tank, p.dummy_mode)
+        K.finish_pressure(st.p, st.ptype, st.surf, st.parent, st.pos, st.c, float(a_tank))
 
     def correct(self, st):
-        p = st.prm
-        K.pressure_correct(st.pos, st.vel, st.p, st.ptype, st.ptr, st.idx, p.re_n, p.d_over_n0, p.rho, p.dt, st.fwall,
-                           st.pos_tmp)
+        K.pressure_correct(st.pos, st.vel, st.p, st.ptype, st.ptr, st.idx, st.c, st.pos_tmp, st.fwall)
         st.pos, st.pos_tmp = st.pos_tmp, st.pos
 
     def tank_force(self, st):

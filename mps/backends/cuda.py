@@ -245,13 +245,9 @@ class CUDABackend(Backend):
         return st
 
     def _init_constants(self, st):
-        f, prm = self.f, st.prm
-        st.c = {  # stage constants, cast on the host to the run's float type
-            k: f(getattr(prm, k)) for k in (
-                "dt", "rho", "nu", "re_n", "re_lap", "n0", "lap_scale", "d_over_n0", "fmag0",
-                "alpha", "beta", "delta", "beta_wall", "gamma", "restitution")}
-        st.c["coll_d2"] = f(prm.collision_dist * prm.collision_dist)
-        st.c["g"] = f(prm.g)
+        from .bodies import consts
+
+        st.c = consts(st.prm)  # the stages' constants (float64: see bodies' precision policy)
 
     def _unpermute(self, st, a: np.ndarray) -> np.ndarray:
         oid = st.d_origid.copy_to_host()
@@ -375,41 +371,36 @@ class CUDABackend(Backend):
 
     # -- stages ------------------------------------------------------------------------
     def move_walls(self, st, x_tank, v_tank):
-        self._launch(self.K.move_walls, st.size)(st.d_pos, st.d_vel, st.d_ptype, st.d_ref, self.f(x_tank), self.f(v_tank))
+        self._launch(self.K.move_walls, st.size)(st.d_pos, st.d_vel, st.d_ptype, st.d_ref, float(x_tank), float(v_tank))
         st.version += 1
 
     def predict(self, st, g_vec):
-        c, f = st.c, self.f
         self._launch(self.K.viscous_predict, st.size)(
-            st.d_pos, st.d_vel, st.d_ptype, st.d_ptr, st.d_idx, c["re_lap"], c["lap_scale"], c["nu"],
-            f(g_vec[0]), f(g_vec[1]), f(g_vec[2]), c["dt"], st.d_vel_tmp, st.d_fvisc)
+            st.d_pos, st.d_vel, st.d_ptype, st.d_ptr, st.d_idx, st.c, float(g_vec[0]), float(g_vec[1]),
+            float(g_vec[2]), st.d_vel_tmp, st.d_fvisc)
         st.d_vel, st.d_vel_tmp = st.d_vel_tmp, st.d_vel
         st.version += 1
 
     def collide(self, st):
-        c = st.c
-        self._launch(self.K.collide, st.size)(st.d_pos, st.d_vel, st.d_ptype, st.d_ptr, st.d_idx, c["coll_d2"],
-                                              c["restitution"], st.d_vel_tmp, st.d_dvc)
+        self._launch(self.K.collide, st.size)(st.d_pos, st.d_vel, st.d_ptype, st.d_ptr, st.d_idx, st.c,
+                                              st.d_vel_tmp, st.d_dvc)
         st.d_vel, st.d_vel_tmp = st.d_vel_tmp, st.d_vel
         st.version += 1
 
     def move_fluid(self, st):
-        self._launch(self.K.move_fluid, st.size)(st.d_pos, st.d_vel, st.d_ptype, st.c["dt"])
+        self._launch(self.K.move_fluid, st.size)(st.d_pos, st.d_vel, st.d_ptype, st.c)
         st.version += 1
 
     def density_and_surface(self, st):
         c = st.c
-        self._launch(self.K.number_density, st.size)(st.d_pos, st.d_ptr, st.d_idx, c["re_n"], st.d_n)
-        self._launch(self.K.surface_flags, st.size)(
-            st.d_pos, st.d_ptype, st.d_n, st.d_ptr, st.d_idx, c["re_n"], c["d_over_n0"], c["n0"], c["fmag0"],
-            c["alpha"], c["beta"], c["delta"], c["beta_wall"], st.d_surf, st.d_fmag)
+        self._launch(self.K.number_density, st.size)(st.d_pos, st.d_ptr, st.d_idx, c.re_n, st.d_n)
+        self._launch(self.K.surface_flags, st.size)(st.d_pos, st.d_ptype, st.d_n, st.d_ptr, st.d_idx, c,
+                                                    st.d_surf, st.d_fmag)
         st.version += 1
 
     def assemble_ppe(self, st):
-        c = st.c
-        self._launch(self.K.assemble_ppe, st.size)(
-            st.d_pos, st.d_vel, st.d_ptype, st.d_surf, st.d_n, st.d_ptr, st.d_idx, c["re_n"], c["re_lap"],
-            c["d_over_n0"], c["lap_scale"], c["n0"], c["gamma"], c["rho"], c["dt"], st.d_diag, st.d_vals, st.d_rhs)
+        self._launch(self.K.assemble_ppe, st.size)(st.d_pos, st.d_vel, st.d_ptype, st.d_surf, st.d_n, st.d_ptr,
+                                                   st.d_idx, st.c, st.d_diag, st.d_vals, st.d_rhs)
 
     def solve_ppe(self, st):
         """Jacobi-PCG on the device (as cpu_kernels.pcg): convergence is decided on the device; the
@@ -438,17 +429,13 @@ class CUDABackend(Backend):
         return int(scal[self.CK.IT]), float(scal[self.CK.RES])
 
     def finish_pressure(self, st, a_tank):
-        c, f = st.c, self.f
         self._launch(self.K.finish_surface, st.size)(st.d_p, st.d_ptype, st.d_surf)
-        self._launch(self.K.finish_dummies, st.size)(st.d_p, st.d_ptype, st.d_parent, st.d_pos, c["rho"], f(0.0),
-                                                     -c["g"], f(a_tank), int(st.prm.dummy_mode))
+        self._launch(self.K.finish_dummies, st.size)(st.d_p, st.d_ptype, st.d_parent, st.d_pos, st.c, float(a_tank))
         st.version += 1
 
     def correct(self, st):
-        c = st.c
-        self._launch(self.K.pressure_correct, st.size)(
-            st.d_pos, st.d_vel, st.d_p, st.d_ptype, st.d_ptr, st.d_idx, c["re_n"], c["d_over_n0"], c["rho"], c["dt"],
-            st.d_pos_tmp, st.d_fwall)
+        self._launch(self.K.pressure_correct, st.size)(st.d_pos, st.d_vel, st.d_p, st.d_ptype, st.d_ptr, st.d_idx,
+                                                       st.c, st.d_pos_tmp, st.d_fwall)
         st.d_pos, st.d_pos_tmp = st.d_pos_tmp, st.d_pos
         st.version += 1
 

@@ -1,15 +1,16 @@
-"""CUDA kernels of the MPS step (numba-cuda): the loops of :mod:`cpu_kernels` with a thread header.
+"""CUDA kernels of the MPS step (numba-cuda): the bodies of :mod:`bodies` with a thread header.
 
-The physics is :mod:`mps.physics.kernels`, called here as device functions (an ``@njit`` scalar
-function compiles inside a ``@cuda.jit`` kernel): the same source as the CPU loops.  Every
-per-particle kernel is a gather: thread i reads its neighbours and writes only entry i.  The only
-atomics are in the cell histogram (:func:`cell_index`); reductions are block trees into per-block
-partials, then one block in a fixed order (deterministic, no atomics).
+Every stage kernel calls the same body as the CPU's ``prange`` loop (an ``@njit`` function compiles
+as a device function inside a ``@cuda.jit`` kernel): one source for the physics of both backends.
+Every per-particle kernel is a gather: thread i reads its neighbours and writes only entry i.
+What is written here only for the GPU is what is a different algorithm on purpose: the cell list
+(counting sort with the one atomic, in :func:`cell_index`), the Jacobi-PCG with device-side
+reductions, and the force reduction; reductions are block trees into per-block partials, then
+one block in a fixed order (deterministic, no atomics).
 
-Kernels are built per precision by :func:`build` (``F`` = the run's float type): constants are
-numpy scalars of that type fixed at build time, and results of the shared formulas are cast back
-to ``F`` (a bare ``0.5`` in Numba is float64 and would promote float32 arithmetic).  PPE vectors
-and all reductions are float64 in both precisions (the CPU backend solves in float64 as well).
+Precision: the policy of :mod:`bodies` (arrays in the run's dtype, arithmetic in float64).  Kernels
+are built per storage precision by :func:`build` (``F`` = the run's float type); PPE vectors and
+all reductions are float64 in both precisions (the CPU backend solves in float64 as well).
 
 :func:`signatures` gives, for every kernel, the argument types used by the PTX compile check
 (``cuda.compile_ptx(kernel.py_func, sig, cc=(9, 0))``) -- no device needed for that.
@@ -24,12 +25,10 @@ from functools import lru_cache
 from types import SimpleNamespace
 
 import numpy as np
-from numba import config, cuda, float32, float64, int8, int32, int64, njit
+from numba import config, cuda, float32, float64, int8, int32, int64, njit, types
 
-from ..physics.kernels import (
-    DUMMY, FLUID, WALL, collision_impulse, divergence_term, gradient_coef, hydrostatic_extrapolation,
-    is_surface, laplacian_coef, ppe_source, surface_term, wall_is_dry, weight,
-)
+from . import bodies as B
+from ..physics.kernels import FLUID
 
 # Device helpers (block trees, cell coordinates) are plain ``njit(inline="always")`` functions on
 # the real target: numba-cuda compiles them as device code from inside a kernel, also under
@@ -39,6 +38,25 @@ from ..physics.kernels import (
 # functions.
 SIMULATOR = bool(config.ENABLE_CUDASIM)
 _device = cuda.jit(device=True) if SIMULATOR else njit(inline="always")
+
+
+def _body(f):
+    """A body of :mod:`bodies` as a device function: the njit function itself on the real target,
+    its Python source as a simulator device function under the simulator."""
+    return cuda.jit(device=True)(f.py_func) if SIMULATOR else f
+
+
+# the stage bodies as device functions (module level: build() collects only kernels)
+b_move_walls = _body(B.move_walls)
+b_move_fluid = _body(B.move_fluid)
+b_predict = _body(B.predict)
+b_collide = _body(B.collide)
+b_number_density = _body(B.number_density)
+b_surface_flag = _body(B.surface_flag)
+b_ppe_row = _body(B.ppe_row)
+b_finish_surface = _body(B.finish_surface)
+b_finish_dummy = _body(B.finish_dummy)
+b_pressure_correct = _body(B.pressure_correct)
 
 # slots of the PCG scalar array (float64, on the device)
 RZ, RZ1, BNORM, RES, IT, DONE = range(6)  # RZ, RZ1: rz by iteration parity
@@ -61,7 +79,6 @@ def build(dtype_name: str, tpb: int) -> SimpleNamespace:
     NPF = np.float64 if dtype_name == "float64" else np.float32
     ZERO = NPF(0.0)
     ONE = NPF(1.0)
-    HALF = NPF(0.5)
     Z64 = np.float64(0.0)
     BIG = np.float64(1e300)
     INF = np.float64(np.inf)
@@ -332,194 +349,72 @@ def build(dtype_name: str, tpb: int) -> SimpleNamespace:
                                 idx[m] = j
                                 m += 1
 
-    # ------------------------------------------------------------------ operators
+    # ------------------------------------------------------------------ stages: the bodies of bodies.py
+    # One thread per particle; ``c`` is the run's bodies.Consts (a typed tuple, passed by value).
+
     @cuda.jit
     def move_walls(pos, vel, ptype, ref, x_tank, v_tank):
-        """Rigid sway of wall and dummy particles: r = r_ref + (x_tank, 0, 0), u = (v_tank, 0, 0)."""
         i = cuda.grid(1)
-        if i < pos.shape[0] and ptype[i] != FLUID:
-            pos[i, 0] = ref[i, 0] + x_tank
-            pos[i, 1] = ref[i, 1]
-            pos[i, 2] = ref[i, 2]
-            vel[i, 0] = v_tank
-            vel[i, 1] = ZERO
-            vel[i, 2] = ZERO
+        if i < pos.shape[0]:
+            b_move_walls(i, pos, vel, ptype, ref, x_tank, v_tank)
 
     @cuda.jit
-    def viscous_predict(pos, vel, ptype, ptr, idx, re_lap, lap_scale, nu, gx, gy, gz, dt, vel_out, fvisc):
-        """u* = u + dt (nu lap u + g) for fluid (eqs. 2, 5); fvisc = the walls' viscous part."""
+    def move_fluid(pos, vel, ptype, c):
         i = cuda.grid(1)
-        if i >= pos.shape[0]:
-            return
-        if ptype[i] != FLUID:
-            for a in range(3):
-                vel_out[i, a] = vel[i, a]
-                fvisc[i, a] = ZERO
-            return
-        lx = ZERO
-        ly = ZERO
-        lz = ZERO
-        wx = ZERO
-        wy = ZERO
-        wz = ZERO
-        for k in range(ptr[i], ptr[i + 1]):
-            j = idx[k]
-            dx = pos[j, 0] - pos[i, 0]
-            dy = pos[j, 1] - pos[i, 1]
-            dz = pos[j, 2] - pos[i, 2]
-            c = F(laplacian_coef(F(weight(math.sqrt(dx * dx + dy * dy + dz * dz), re_lap)), lap_scale))
-            ux = c * (vel[j, 0] - vel[i, 0])
-            uy = c * (vel[j, 1] - vel[i, 1])
-            uz = c * (vel[j, 2] - vel[i, 2])
-            lx += ux
-            ly += uy
-            lz += uz
-            if ptype[j] != FLUID:
-                wx += ux
-                wy += uy
-                wz += uz
-        vel_out[i, 0] = vel[i, 0] + dt * (nu * lx + gx)
-        vel_out[i, 1] = vel[i, 1] + dt * (nu * ly + gy)
-        vel_out[i, 2] = vel[i, 2] + dt * (nu * lz + gz)
-        fvisc[i, 0] = nu * wx
-        fvisc[i, 1] = nu * wy
-        fvisc[i, 2] = nu * wz
+        if i < pos.shape[0]:
+            b_move_fluid(i, pos, vel, ptype, c)
 
     @cuda.jit
-    def collide(pos, vel, ptype, ptr, idx, d2, restitution, vel_out, dv_wall):
-        """Collision model (Lee et al. 2011), as cpu_kernels.collide."""
+    def viscous_predict(pos, vel, ptype, ptr, idx, c, gx, gy, gz, vel_out, fvisc):
         i = cuda.grid(1)
-        if i >= pos.shape[0]:
-            return
-        ux = vel[i, 0]
-        uy = vel[i, 1]
-        uz = vel[i, 2]
-        wx = ZERO
-        wy = ZERO
-        wz = ZERO
-        if ptype[i] == FLUID:
-            for k in range(ptr[i], ptr[i + 1]):
-                j = idx[k]
-                dx = pos[j, 0] - pos[i, 0]
-                dy = pos[j, 1] - pos[i, 1]
-                dz = pos[j, 2] - pos[i, 2]
-                r2 = dx * dx + dy * dy + dz * dz
-                if r2 >= d2 or r2 == ZERO:
-                    continue
-                r = math.sqrt(r2)
-                ex = dx / r
-                ey = dy / r
-                ez = dz / r
-                app = (vel[i, 0] - vel[j, 0]) * ex + (vel[i, 1] - vel[j, 1]) * ey + (vel[i, 2] - vel[j, 2]) * ez
-                ratio = HALF if ptype[j] == FLUID else ONE
-                dv = F(collision_impulse(app, ratio, restitution))
-                ux -= dv * ex
-                uy -= dv * ey
-                uz -= dv * ez
-                if ptype[j] != FLUID:
-                    wx -= dv * ex
-                    wy -= dv * ey
-                    wz -= dv * ez
-        dv_wall[i, 0] = wx
-        dv_wall[i, 1] = wy
-        dv_wall[i, 2] = wz
-        vel_out[i, 0] = ux
-        vel_out[i, 1] = uy
-        vel_out[i, 2] = uz
+        if i < pos.shape[0]:
+            b_predict(i, pos, vel, ptype, ptr, idx, c, gx, gy, gz, vel_out, fvisc)
 
     @cuda.jit
-    def move_fluid(pos, vel, ptype, dt):
+    def collide(pos, vel, ptype, ptr, idx, c, vel_out, dv_wall):
         i = cuda.grid(1)
-        if i < pos.shape[0] and ptype[i] == FLUID:
-            for a in range(3):
-                pos[i, a] += dt * vel[i, a]
+        if i < pos.shape[0]:
+            b_collide(i, pos, vel, ptype, ptr, idx, c, vel_out, dv_wall)
 
     @cuda.jit
     def number_density(pos, ptr, idx, re, n):
-        """n_i = sum_j W(r_ij) at radius re (all particle types)."""
         i = cuda.grid(1)
         if i < pos.shape[0]:
-            s = ZERO
-            for k in range(ptr[i], ptr[i + 1]):
-                j = idx[k]
-                dx = pos[j, 0] - pos[i, 0]
-                dy = pos[j, 1] - pos[i, 1]
-                dz = pos[j, 2] - pos[i, 2]
-                s += F(weight(math.sqrt(dx * dx + dy * dy + dz * dz), re))
-            n[i] = s
+            b_number_density(i, pos, ptr, idx, re, n)
 
     @cuda.jit
-    def surface_flags(pos, ptype, n, ptr, idx, re, d_over_n0, n0, fmag0, alpha, beta, delta, beta_wall,
-                      surf, fmag):
-        """Free-surface flags: eq. (8) for fluid, the number density alone for walls (as the CPU)."""
+    def surface_flags(pos, ptype, n, ptr, idx, c, surf, fmag):
         i = cuda.grid(1)
-        if i >= pos.shape[0]:
-            return
-        if ptype[i] == DUMMY:
-            surf[i] = 0
-            fmag[i] = ZERO
-            return
-        fx = ZERO
-        fy = ZERO
-        fz = ZERO
-        for k in range(ptr[i], ptr[i + 1]):
-            j = idx[k]
-            dx = pos[i, 0] - pos[j, 0]
-            dy = pos[i, 1] - pos[j, 1]
-            dz = pos[i, 2] - pos[j, 2]
-            r = math.sqrt(dx * dx + dy * dy + dz * dz)
-            if r > ZERO:
-                c = F(surface_term(r, F(weight(r, re)), d_over_n0))
-                fx += c * dx
-                fy += c * dy
-                fz += c * dz
-        f = math.sqrt(fx * fx + fy * fy + fz * fz)
-        fmag[i] = f
-        if ptype[i] == WALL:
-            surf[i] = 1 if wall_is_dry(n[i], n0, beta_wall) else 0
-        else:
-            surf[i] = 1 if is_surface(n[i], f, n0, fmag0, alpha, beta, delta) else 0
+        if i < pos.shape[0]:
+            b_surface_flag(i, pos, ptype, n, ptr, idx, c, surf, fmag)
 
-    # ------------------------------------------------------------------ PPE
     @cuda.jit
-    def assemble_ppe(pos, vel, ptype, surf, n, ptr, idx, re_n, re_lap, d_over_n0, lap_scale, n0, gamma,
-                     rho, dt, diag, vals, rhs):
-        """A = -<lap> (eq. 5), b = -(source of eq. 7) on the neighbour pattern, as the CPU."""
+    def assemble_ppe(pos, vel, ptype, surf, n, ptr, idx, c, diag, vals, rhs):
         i = cuda.grid(1)
-        if i >= pos.shape[0]:
-            return
-        active = ptype[i] != DUMMY and surf[i] == 0
-        d = ZERO
-        div = ZERO
-        for k in range(ptr[i], ptr[i + 1]):
-            j = idx[k]
-            vals[k] = ZERO
-            if not active:
-                continue
-            dx = pos[j, 0] - pos[i, 0]
-            dy = pos[j, 1] - pos[i, 1]
-            dz = pos[j, 2] - pos[i, 2]
-            r2 = dx * dx + dy * dy + dz * dz
-            r = math.sqrt(r2)
-            wn = F(weight(r, re_n))
-            if wn > ZERO:
-                du = (vel[j, 0] - vel[i, 0]) * dx + (vel[j, 1] - vel[i, 1]) * dy + (vel[j, 2] - vel[i, 2]) * dz
-                div += F(divergence_term(du, r2, wn, d_over_n0))
-            if ptype[j] == DUMMY:
-                continue
-            c = F(laplacian_coef(F(weight(r, re_lap)), lap_scale))
-            d += c
-            if surf[j] == 0:
-                vals[k] = -c
-        if active and d > ZERO:
-            diag[i] = d
-            rhs[i] = -F(ppe_source(div, n[i], n0, gamma, rho, dt))
-        else:
-            diag[i] = ONE
-            rhs[i] = ZERO
-            for k in range(ptr[i], ptr[i + 1]):
-                vals[k] = ZERO
+        if i < pos.shape[0]:
+            b_ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, diag, vals, rhs)
 
+    @cuda.jit
+    def finish_surface(p, ptype, surf):
+        i = cuda.grid(1)
+        if i < p.shape[0]:
+            b_finish_surface(i, p, ptype, surf)
+
+    @cuda.jit
+    def finish_dummies(p, ptype, parent, pos, c, ax):
+        """Launched after finish_surface has completed: dummies read their wall particle's final value."""
+        i = cuda.grid(1)
+        if i < p.shape[0]:
+            b_finish_dummy(i, p, ptype, parent, pos, c, ax)
+
+    @cuda.jit
+    def pressure_correct(pos, vel, p, ptype, ptr, idx, c, pos_out, fwall):
+        """New positions go to pos_out (the neighbours' positions are read from pos, unchanged)."""
+        i = cuda.grid(1)
+        if i < pos.shape[0]:
+            b_pressure_correct(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwall)
+
+    # ------------------------------------------------------------------ PPE solver (device algorithm)
     @cuda.jit
     def pcg_start_x(p, diag, x):
         """Warm start from the last pressure; Dirichlet rows (identity) start at 0."""
@@ -657,73 +552,6 @@ def build(dtype_name: str, tpb: int) -> SimpleNamespace:
         if i < p.shape[0]:
             p[i] = ZERO if scal[DONE] == 2.0 else F(x[i])
 
-    @cuda.jit
-    def finish_surface(p, ptype, surf):
-        """Negative pressure -> 0, surface -> 0 (fluid and wall particles)."""
-        i = cuda.grid(1)
-        if i < p.shape[0] and ptype[i] != DUMMY:
-            if surf[i] != 0 or p[i] < ZERO:
-                p[i] = ZERO
-
-    @cuda.jit
-    def finish_dummies(p, ptype, parent, pos, rho, gx, gz, ax, mode):
-        """Dummy pressure: 0 hydrostatic extrapolation from the wall particle, 1 its value, 2 zero."""
-        i = cuda.grid(1)
-        if i < p.shape[0] and ptype[i] == DUMMY:
-            w = parent[i]
-            if mode == 0:
-                p[i] = F(hydrostatic_extrapolation(p[w], rho, gx, gz, ax, pos[i, 0] - pos[w, 0], pos[i, 2] - pos[w, 2]))
-            elif mode == 1:
-                p[i] = p[w]
-            else:
-                p[i] = ZERO
-
-    @cuda.jit
-    def pressure_correct(pos, vel, p, ptype, ptr, idx, re_n, d_over_n0, rho, dt, pos_out, fwall):
-        """u = u* - dt/rho <grad P> (eq. 4), r = r* + dt (u - u*); new positions go to pos_out
-        (the neighbours' positions are read from pos, unchanged during the kernel)."""
-        i = cuda.grid(1)
-        if i >= pos.shape[0]:
-            return
-        if ptype[i] != FLUID:
-            for a in range(3):
-                pos_out[i, a] = pos[i, a]
-                fwall[i, a] = ZERO
-            return
-        gxs = ZERO
-        gys = ZERO
-        gzs = ZERO
-        wx = ZERO
-        wy = ZERO
-        wz = ZERO
-        for k in range(ptr[i], ptr[i + 1]):
-            j = idx[k]
-            dx = pos[j, 0] - pos[i, 0]
-            dy = pos[j, 1] - pos[i, 1]
-            dz = pos[j, 2] - pos[i, 2]
-            r2 = dx * dx + dy * dy + dz * dz
-            w = F(weight(math.sqrt(r2), re_n))
-            if w == ZERO:
-                continue
-            c = F(gradient_coef(p[i], p[j], r2, w, d_over_n0))
-            gxs += c * dx
-            gys += c * dy
-            gzs += c * dz
-            if ptype[j] != FLUID:
-                wx += c * dx
-                wy += c * dy
-                wz += c * dz
-        s = dt / rho
-        vel[i, 0] -= s * gxs
-        vel[i, 1] -= s * gys
-        vel[i, 2] -= s * gzs
-        pos_out[i, 0] = pos[i, 0] - dt * s * gxs
-        pos_out[i, 1] = pos[i, 1] - dt * s * gys
-        pos_out[i, 2] = pos[i, 2] - dt * s * gzs
-        fwall[i, 0] = wx
-        fwall[i, 1] = wy
-        fwall[i, 2] = wz
-
     # ------------------------------------------------------------------ force and diagnostics
     @cuda.jit
     def force_partial(ptype, surf, fwall, fvisc, dvc, p, area, normal, vel, part):
@@ -762,6 +590,11 @@ def build(dtype_name: str, tpb: int) -> SimpleNamespace:
     return SimpleNamespace(F=F, NPF=NPF, TPB=TPB, kernels=kernels, **kernels)
 
 
+def consts_type():
+    """The Numba type of :class:`bodies.Consts` (float64 fields, the integer switches int64)."""
+    return types.NamedTuple((float64,) * B.N_FLOAT_CONSTS + (int64,), B.Consts)
+
+
 def signatures(dtype_name: str) -> dict:
     """Argument types of every kernel of :func:`build` (for ``cuda.compile_ptx``)."""
     F = float64 if dtype_name == "float64" else float32
@@ -772,6 +605,7 @@ def signatures(dtype_name: str) -> dict:
     D = float64[::1]
     P = float64[:, ::1]
     i64 = int64
+    C = consts_type()
     cells = (V, float64, float64, float64, float64, i64, i64, i64)
     return {
         "reduce_final": (P, i64, I8, D),
@@ -788,13 +622,13 @@ def signatures(dtype_name: str) -> dict:
         "permute_scalars": (I32, I32, S, S, S, S, I8, I8, I32, I32, S, S, S, S, I8, I8, I32, I32),
         "count_neighbours": (V, float64) + cells[1:] + (I32, I32),
         "fill_neighbours": (V, float64) + cells[1:] + (I32, I32, I32),
-        "move_walls": (V, V, I8, V, F, F),
-        "viscous_predict": (V, V, I8, I32, I32, F, F, F, F, F, F, F, V, V),
-        "collide": (V, V, I8, I32, I32, F, F, V, V),
-        "move_fluid": (V, V, I8, F),
-        "number_density": (V, I32, I32, F, S),
-        "surface_flags": (V, I8, S, I32, I32, F, F, F, F, F, F, F, F, I8, S),
-        "assemble_ppe": (V, V, I8, I8, S, I32, I32, F, F, F, F, F, F, F, F, S, S, S),
+        "move_walls": (V, V, I8, V, float64, float64),
+        "viscous_predict": (V, V, I8, I32, I32, C, float64, float64, float64, V, V),
+        "collide": (V, V, I8, I32, I32, C, V, V),
+        "move_fluid": (V, V, I8, C),
+        "number_density": (V, I32, I32, float64, S),
+        "surface_flags": (V, I8, S, I32, I32, C, I8, S),
+        "assemble_ppe": (V, V, I8, I8, S, I32, I32, C, S, S, S),
         "pcg_start_x": (S, S, D),
         "pcg_residual": (S, S, I32, I32, S, D, D, D, D, P),
         "pcg_start_final": (P, i64, D, float64, float64),
@@ -803,7 +637,7 @@ def signatures(dtype_name: str) -> dict:
         "pcg_direction": (D, D, P, i64, D, i64, float64, float64),
         "pcg_finish": (D, S, D),
         "finish_surface": (S, I8, I8),
-        "finish_dummies": (S, I8, I32, V, F, F, F, F, i64),
-        "pressure_correct": (V, V, S, I8, I32, I32, F, F, F, F, V, V),
+        "finish_dummies": (S, I8, I32, V, C, float64),
+        "pressure_correct": (V, V, S, I8, I32, I32, C, V, V),
         "force_partial": (I8, I8, V, V, V, S, S, V, V, P),
     }

@@ -1,0 +1,383 @@
+"""The per-particle bodies of the MPS step, written once for both backends.
+
+Each stage of :mod:`mps.step` that works particle by particle is one function ``body(i, arrays..., c)``
+here: it gathers over the neighbours of particle ``i`` and writes only entry ``i`` (race-free).  The
+CPU backend calls it inside a ``numba.prange`` loop (:mod:`cpu_kernels`), the CUDA backend inside a
+kernel with ``i = cuda.grid(1)`` (:mod:`cuda_kernels`); the loops themselves hold no physics.  What
+stays separate on purpose is what is a different algorithm on each side: the cell list, the PCG
+and the reductions.
+
+The formulas are the scalar functions of :mod:`mps.physics.kernels` (the paper's equations); a
+body only says which neighbours enter and what is accumulated.
+
+Constants.  Every stage reads its numbers from one typed tuple ``c`` (:class:`Consts`, built once
+per run by :func:`consts`); per-step values (tank position, velocity, acceleration, gravity vector)
+are passed as arguments.
+
+Precision policy (the same on both backends).  Particle arrays are stored in the run's dtype
+(``mps.dtype``: float64 or float32); every constant is float64 and every accumulation and
+formula is evaluated in float64; results are rounded to the storage dtype when written.  So
+float32 halves memory traffic and storage, not the arithmetic precision, and a float32 run means
+the same on the CPU and the GPU.  The PPE vectors and all reductions are float64.
+
+Adding a scheme option: its formula goes into :mod:`mps.physics.kernels`, its switch into
+``[mps]`` of :mod:`mps.config` (and a field of :class:`Consts`), its branch into the one body here.
+"""
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+from numba import njit
+
+from ..physics.kernels import (
+    DUMMY, FLUID, WALL, collision_impulse, divergence_term, gradient_coef, hydrostatic_extrapolation,
+    is_surface, laplacian_coef, ppe_source, surface_term, wall_is_dry, weight,
+)
+
+#: the run's constants, every stage reads them from here (float64, except the integer switches)
+Consts = namedtuple("Consts", (
+    "dt", "rho", "nu", "g", "re_n", "re_lap", "n0", "lap_scale", "d_over_n0", "fmag0",
+    "alpha", "beta", "delta", "beta_wall", "gamma", "coll_d2", "restitution",
+    "dummy_mode",  # int: 0 hydrostatic extrapolation, 1 the wall's value, 2 zero
+))
+N_FLOAT_CONSTS = len(Consts._fields) - 1
+
+
+def consts(prm) -> Consts:
+    """The :class:`Consts` of a :class:`mps.backends.base.StepParams` (floats as Python floats = float64)."""
+    vals = {k: float(getattr(prm, k)) for k in Consts._fields if k not in ("coll_d2", "dummy_mode")}
+    return Consts(coll_d2=float(prm.collision_dist) * float(prm.collision_dist),
+                  dummy_mode=int(prm.dummy_mode), **vals)
+
+
+body = njit(inline="always", cache=True)
+
+
+# ----------------------------------------------------------------------------- motion
+@body
+def move_walls(i, pos, vel, ptype, ref, x_tank, v_tank):
+    """Rigid sway of wall and dummy particles: r = r_ref + (x_tank, 0, 0), u = (v_tank, 0, 0)."""
+    if ptype[i] != FLUID:
+        pos[i, 0] = ref[i, 0] + x_tank
+        pos[i, 1] = ref[i, 1]
+        pos[i, 2] = ref[i, 2]
+        vel[i, 0] = v_tank
+        vel[i, 1] = 0.0
+        vel[i, 2] = 0.0
+
+
+@body
+def move_fluid(i, pos, vel, ptype, c):
+    """Explicit move r* = r + dt u* of a fluid particle."""
+    if ptype[i] == FLUID:
+        for a in range(3):
+            pos[i, a] += c.dt * vel[i, a]
+
+
+# ----------------------------------------------------------------------------- explicit stage
+@body
+def predict(i, pos, vel, ptype, ptr, idx, c, gx, gy, gz, vel_out, fvisc):
+    """u* = u + dt (nu lap u + g) for fluid (eqs. 2, 5); other particles are copied.
+
+    ``fvisc[i]`` gets the viscous force per unit mass that the walls exert on fluid particle i
+    (its reaction, times the particle mass, is the viscous part of the tank force).
+    """
+    if ptype[i] != FLUID:
+        for a in range(3):
+            vel_out[i, a] = vel[i, a]
+            fvisc[i, a] = 0.0
+        return
+    lx = 0.0
+    ly = 0.0
+    lz = 0.0
+    wx = 0.0
+    wy = 0.0
+    wz = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = idx[k]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        dz = pos[j, 2] - pos[i, 2]
+        w = laplacian_coef(weight(math.sqrt(dx * dx + dy * dy + dz * dz), c.re_lap), c.lap_scale)
+        ux = w * (vel[j, 0] - vel[i, 0])
+        uy = w * (vel[j, 1] - vel[i, 1])
+        uz = w * (vel[j, 2] - vel[i, 2])
+        lx += ux
+        ly += uy
+        lz += uz
+        if ptype[j] != FLUID:
+            wx += ux
+            wy += uy
+            wz += uz
+    vel_out[i, 0] = vel[i, 0] + c.dt * (c.nu * lx + gx)
+    vel_out[i, 1] = vel[i, 1] + c.dt * (c.nu * ly + gy)
+    vel_out[i, 2] = vel[i, 2] + c.dt * (c.nu * lz + gz)
+    fvisc[i, 0] = c.nu * wx
+    fvisc[i, 1] = c.nu * wy
+    fvisc[i, 2] = c.nu * wz
+
+
+@body
+def collide(i, pos, vel, ptype, ptr, idx, c, vel_out, dv_wall):
+    """Collision model (Lee et al. 2011): approaching pairs closer than the collision distance
+    exchange momentum along their normal.  Fluid-fluid pairs share it (equal masses), walls take it
+    all; ``dv_wall[i]`` is the velocity change of fluid particle i due to wall particles (its
+    reaction loads the tank)."""
+    ux = vel[i, 0] + 0.0
+    uy = vel[i, 1] + 0.0
+    uz = vel[i, 2] + 0.0
+    wx = 0.0
+    wy = 0.0
+    wz = 0.0
+    if ptype[i] == FLUID:
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            dz = pos[j, 2] - pos[i, 2]
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 >= c.coll_d2 or r2 == 0.0:
+                continue
+            r = math.sqrt(r2)
+            ex = dx / r
+            ey = dy / r
+            ez = dz / r
+            app = (vel[i, 0] - vel[j, 0]) * ex + (vel[i, 1] - vel[j, 1]) * ey + (vel[i, 2] - vel[j, 2]) * ez
+            ratio = 0.5 if ptype[j] == FLUID else 1.0
+            dv = collision_impulse(app, ratio, c.restitution)
+            ux -= dv * ex
+            uy -= dv * ey
+            uz -= dv * ez
+            if ptype[j] != FLUID:
+                wx -= dv * ex
+                wy -= dv * ey
+                wz -= dv * ez
+    dv_wall[i, 0] = wx
+    dv_wall[i, 1] = wy
+    dv_wall[i, 2] = wz
+    vel_out[i, 0] = ux
+    vel_out[i, 1] = uy
+    vel_out[i, 2] = uz
+
+
+# ----------------------------------------------------------------------------- density, surface
+@body
+def number_density(i, pos, ptr, idx, re, n):
+    """n_i = sum_j W(r_ij) at radius re (eq. 3; all particle types)."""
+    s = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = idx[k]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        dz = pos[j, 2] - pos[i, 2]
+        s += weight(math.sqrt(dx * dx + dy * dy + dz * dz), re)
+    n[i] = s
+
+
+@body
+def surface_flag(i, pos, ptype, n, ptr, idx, c, surf, fmag):
+    """Free-surface flag: eq. (8) for fluid particles, the number density alone for wall particles
+    (a dry wall particle has only wall and dummy neighbours); dummies are never surface."""
+    if ptype[i] == DUMMY:
+        surf[i] = 0
+        fmag[i] = 0.0
+        return
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = idx[k]
+        dx = pos[i, 0] - pos[j, 0]
+        dy = pos[i, 1] - pos[j, 1]
+        dz = pos[i, 2] - pos[j, 2]
+        r = math.sqrt(dx * dx + dy * dy + dz * dz)
+        if r > 0.0:
+            s = surface_term(r, weight(r, c.re_n), c.d_over_n0)
+            fx += s * dx
+            fy += s * dy
+            fz += s * dz
+    f = math.sqrt(fx * fx + fy * fy + fz * fz)
+    fmag[i] = f
+    if ptype[i] == WALL:
+        # a wall particle's neighbourhood is one-sided by construction: density test only
+        surf[i] = 1 if wall_is_dry(n[i], c.n0, c.beta_wall) else 0
+    else:
+        surf[i] = 1 if is_surface(n[i], f, c.n0, c.fmag0, c.alpha, c.beta, c.delta) else 0
+
+
+# ----------------------------------------------------------------------------- PPE
+@body
+def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, diag, vals, rhs):
+    """Row i of A = -<lap> (eq. 5) and b = -(source of eq. 7), on the neighbour-list pattern.
+
+    Rows of fluid and wall particles that are not on the surface are unknowns.  Surface
+    neighbours are Dirichlet (P = 0): they add to the diagonal only.  Dummies are not unknowns
+    and are left out of the Laplacian altogether (a zero-flux wall).  Other rows are identity
+    with b = 0.  A is symmetric positive (semi-)definite.
+    """
+    active = ptype[i] != DUMMY and surf[i] == 0
+    d = 0.0
+    div = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = idx[k]
+        vals[k] = 0.0
+        if not active:
+            continue
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        dz = pos[j, 2] - pos[i, 2]
+        r2 = dx * dx + dy * dy + dz * dz
+        r = math.sqrt(r2)
+        wn = weight(r, c.re_n)
+        if wn > 0.0:
+            du = (vel[j, 0] - vel[i, 0]) * dx + (vel[j, 1] - vel[i, 1]) * dy + (vel[j, 2] - vel[i, 2]) * dz
+            div += divergence_term(du, r2, wn, c.d_over_n0)
+        if ptype[j] == DUMMY:
+            continue
+        a = laplacian_coef(weight(r, c.re_lap), c.lap_scale)
+        d += a
+        if surf[j] == 0:
+            vals[k] = -a
+    if active and d > 0.0:
+        diag[i] = d
+        rhs[i] = -ppe_source(div, n[i], c.n0, c.gamma, c.rho, c.dt)
+    else:
+        diag[i] = 1.0
+        rhs[i] = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            vals[k] = 0.0
+
+
+@body
+def finish_surface(i, p, ptype, surf):
+    """Negative pressure -> 0 and surface -> 0, for fluid and wall particles."""
+    if ptype[i] != DUMMY:
+        if surf[i] != 0 or p[i] < 0.0:
+            p[i] = 0.0
+
+
+@body
+def finish_dummy(i, p, ptype, parent, pos, c, ax):
+    """Dummy pressure (after :func:`finish_surface` has run for every particle): mode 0 hydrostatic
+    extrapolation from its wall particle (tank acceleration ``ax``), 1 the wall's value, 2 zero."""
+    if ptype[i] == DUMMY:
+        w = parent[i]
+        if c.dummy_mode == 0:
+            p[i] = hydrostatic_extrapolation(p[w], c.rho, 0.0, -c.g, ax, pos[i, 0] - pos[w, 0],
+                                             pos[i, 2] - pos[w, 2])
+        elif c.dummy_mode == 1:
+            p[i] = p[w]
+        else:
+            p[i] = 0.0
+
+
+# ----------------------------------------------------------------------------- correction
+@body
+def pressure_correct(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwall):
+    """u = u* - dt/rho <grad P> (eq. 4), r = r* + dt (u - u*), for fluid particles.
+
+    New positions go to ``pos_out`` (every particle): neighbours must be read at r*, not at
+    positions another thread has already corrected.
+
+    ``fwall[i]`` = D/n0 sum_{j wall or dummy} (P_i + P_j) (r_j - r_i) W / r^2: the part of the
+    pressure gradient of fluid particle i due to the walls.  Times the particle volume it is the
+    pressure force that particle exerts on the tank (eq. 4 is antisymmetric in i, j, so the
+    fluid-fluid terms cancel and only fluid-wall pairs load the tank; see mps.step).
+    """
+    if ptype[i] != FLUID:
+        for a in range(3):
+            fwall[i, a] = 0.0
+            pos_out[i, a] = pos[i, a]
+        return
+    gxs = 0.0
+    gys = 0.0
+    gzs = 0.0
+    wx = 0.0
+    wy = 0.0
+    wz = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = idx[k]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        dz = pos[j, 2] - pos[i, 2]
+        r2 = dx * dx + dy * dy + dz * dz
+        w = weight(math.sqrt(r2), c.re_n)
+        if w == 0.0:
+            continue
+        g = gradient_coef(p[i], p[j], r2, w, c.d_over_n0)
+        gxs += g * dx
+        gys += g * dy
+        gzs += g * dz
+        if ptype[j] != FLUID:
+            wx += g * dx
+            wy += g * dy
+            wz += g * dz
+    s = c.dt / c.rho
+    vel[i, 0] -= s * gxs
+    vel[i, 1] -= s * gys
+    vel[i, 2] -= s * gzs
+    pos_out[i, 0] = pos[i, 0] - c.dt * s * gxs
+    pos_out[i, 1] = pos[i, 1] - c.dt * s * gys
+    pos_out[i, 2] = pos[i, 2] - c.dt * s * gzs
+    fwall[i, 0] = wx
+    fwall[i, 1] = wy
+    fwall[i, 2] = wz
+
+
+# ----------------------------------------------------------------------------- operators (tests, packing)
+@body
+def gradient(i, pos, phi, ptr, idx, re, d_over_n0, out):
+    """<grad phi>_i of eq. (4)."""
+    gx = 0.0
+    gy = 0.0
+    gz = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = idx[k]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        dz = pos[j, 2] - pos[i, 2]
+        r2 = dx * dx + dy * dy + dz * dz
+        g = gradient_coef(phi[i], phi[j], r2, weight(math.sqrt(r2), re), d_over_n0)
+        gx += g * dx
+        gy += g * dy
+        gz += g * dz
+    out[i, 0] = gx
+    out[i, 1] = gy
+    out[i, 2] = gz
+
+
+@body
+def laplacian(i, pos, phi, ptr, idx, re, lap_scale, out):
+    """<lap phi>_i of eq. (5)."""
+    s = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = idx[k]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        dz = pos[j, 2] - pos[i, 2]
+        s += laplacian_coef(weight(math.sqrt(dx * dx + dy * dy + dz * dz), re), lap_scale) * (phi[j] - phi[i])
+    out[i] = s
+
+
+@body
+def divergence(i, pos, vel, ptr, idx, re, d_over_n0, out):
+    """<div V>_i (standard MPS)."""
+    s = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = idx[k]
+        dx = pos[j, 0] - pos[i, 0]
+        dy = pos[j, 1] - pos[i, 1]
+        dz = pos[j, 2] - pos[i, 2]
+        r2 = dx * dx + dy * dy + dz * dz
+        w = weight(math.sqrt(r2), re)
+        if w > 0.0:
+            du = (vel[j, 0] - vel[i, 0]) * dx + (vel[j, 1] - vel[i, 1]) * dy + (vel[j, 2] - vel[i, 2]) * dz
+            s += divergence_term(du, r2, w, d_over_n0)
+    out[i] = s
+
+
+#: the bodies a backend wraps in its loop (name -> function)
+STAGES = {f.__name__: f for f in (move_walls, move_fluid, predict, collide, number_density, surface_flag,
+                                   ppe_row, finish_surface, finish_dummy, pressure_correct)}
+OPERATORS = {f.__name__: f for f in (gradient, laplacian, divergence)}
