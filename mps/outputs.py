@@ -1,0 +1,323 @@
+"""Outputs of the time loop: writers on schedules (SPEC section 6).
+
+After every completed step the loop (mps.run.Simulation.run) hands a :class:`Step` to each writer
+whose ``due(number, t)`` is true, in the order of the list.  A writer
+
+- ``open(sim, run_dir, resume)``: creates its file, or on a resume (``resume`` a mps.checkpoint.Checkpoint)
+  cuts it back to the checkpoint's step and continues it;
+- ``due(number, t)``: whether the step ``number`` reaching time ``t`` [s] is one of its output steps;
+- ``write(sim, step)``: writes one row / file;
+- ``flush()``: puts what it holds on disk (before a checkpoint);
+- ``schedule()``: what a checkpoint must store to continue its schedule (merged into the header);
+- ``close()``: safe to call twice, or before ``open``.
+
+A new output (a wave gauge, say) is a Writer subclass added to :func:`file_writers`.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .io.vtk import write_pvd, write_vtu
+from .physics.kernels import WALL
+from .step import StepInfo
+
+BUFFER = 1 << 16  # bytes of write buffer of the CSV files
+
+
+class ResumeError(RuntimeError):
+    """A file of the run folder cannot be continued (the message says which and why)."""
+
+
+@dataclass(frozen=True)
+class Step:
+    """One completed step, as guards and writers see it."""
+
+    number: int  # steps completed since t = 0
+    t: float  # s, time reached
+    info: StepInfo
+    force: np.ndarray  # (3,) N, force of the liquid on the whole tank (2D: per metre x tank.length)
+
+
+class Writer:
+    """One output with its own schedule (see the module docstring)."""
+
+    def open(self, sim, run_dir: Path | None, resume) -> None:
+        pass
+
+    def due(self, number: int, t: float) -> bool:
+        return True
+
+    def write(self, sim, step: Step) -> None:
+        raise NotImplementedError
+
+    def flush(self) -> None:
+        pass
+
+    def schedule(self) -> dict:
+        return {}
+
+    def close(self) -> None:
+        pass
+
+
+class ForceHistory(Writer):
+    """Times and forces kept in memory every ``every`` steps (the RunResult of the run)."""
+
+    def __init__(self, every: int):
+        self.every = every
+        self.times: list[float] = []
+        self.forces: list[np.ndarray] = []
+
+    def due(self, number, t):
+        return number % self.every == 0
+
+    def write(self, sim, step):
+        self.times.append(step.t)
+        self.forces.append(step.force)
+
+
+def truncate_rows(path: Path, header: str, rows: int):
+    """Open a CSV of the run for appending after its first ``rows`` data rows (anything later, such as
+    rows written after the checkpoint or a partial last line, is cut off)."""
+    if not path.exists():
+        raise ResumeError(f"cannot resume: {path} is missing")
+    with open(path, "rb") as fh:
+        lines = fh.read().split(b"\n")
+    complete = lines[:-1]  # after the last newline: empty, or a partial line
+    if not complete or complete[0].decode() + "\n" != header:
+        raise ResumeError(f"cannot resume: {path} does not start with the expected header")
+    if len(complete) - 1 < rows:
+        raise ResumeError(f"cannot resume: {path} has {len(complete) - 1} complete rows, the checkpoint needs {rows}")
+    keep = b"\n".join(complete[:rows + 1]) + b"\n"
+    with open(path, "r+b") as fh:
+        fh.truncate(len(keep))
+    return open(path, "a", buffering=BUFFER)
+
+
+class CsvWriter(Writer):
+    """A CSV file of the run folder with one row every output.force_every steps.  Subclasses give the
+    file ``name``, its ``header()`` and each ``row()`` (newline-terminated); ``active`` False writes nothing."""
+
+    name = ""
+
+    def __init__(self, sim):
+        self.every = sim.cfg.output.force_every
+        self.fh = None
+        self.active = True
+
+    def header(self) -> str:
+        raise NotImplementedError
+
+    def row(self, sim, step: Step) -> str:
+        raise NotImplementedError
+
+    def open(self, sim, run_dir, resume):
+        if not self.active:
+            return
+        path = Path(run_dir) / self.name
+        if resume is None:
+            self.fh = open(path, "w", buffering=BUFFER)
+            self.fh.write(self.header())
+        else:  # the rows up to the checkpoint's step are kept, later ones cut off
+            self.fh = truncate_rows(path, self.header(), resume.step // self.every)
+
+    def due(self, number, t):
+        return self.fh is not None and number % self.every == 0
+
+    def write(self, sim, step):
+        self.fh.write(self.row(sim, step))
+
+    def flush(self):
+        if self.fh is not None:
+            self.fh.flush()
+
+    def close(self):
+        if self.fh is not None:
+            self.fh.close()
+            self.fh = None
+
+
+class ForcesCsv(CsvWriter):
+    """forces.csv: t, x_tank [s, m] and the force of the liquid on the whole tank [N]."""
+
+    name = "forces.csv"
+
+    def header(self):
+        return "t,x_tank,Fx,Fy,Fz\n"
+
+    def row(self, sim, step):
+        f = step.force
+        return f"{step.t:.9g},{step.info.x_tank:.9g},{f[0]:.9g},{f[1]:.9g},{f[2]:.9g}\n"
+
+
+class DiagnosticsCsv(CsvWriter):
+    """diagnostics.csv: PPE iterations and residual, kinetic energy [J, whole tank], largest fluid speed
+    [m/s], free-surface count, the wall-pressure integral of the force [N] and neighbour-list builds."""
+
+    name = "diagnostics.csv"
+
+    def header(self):
+        return "t,step,ppe_iters,ppe_residual,kinetic_energy,max_speed,n_surface,Fx_wp,Fy_wp,Fz_wp,neighbour_builds\n"
+
+    def row(self, sim, step):
+        info, be, st = step.info, sim.backend, sim.state
+        fw = info.force_wall_pressure * sim.scale
+        ke = be.kinetic_energy(st) * sim.scale
+        return (f"{step.t:.9g},{step.number},{info.ppe_iters},{info.ppe_residual:.3e},{ke:.9g},"
+                f"{be.max_fluid_speed(st):.6g},{be.n_surface(st)},"
+                f"{fw[0]:.9g},{fw[1]:.9g},{fw[2]:.9g},{st.n_builds}\n")
+
+
+def probe_stencils(cfg, host0) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(wall particle indices, weights) of each output.probes point: a linear-kernel average over the wall
+    particles within 2 dx of the point's reference position (the nearest one if none is that close)."""
+    pts = np.asarray(cfg.output.probes, dtype=float).reshape(-1, 3)
+    if pts.size == 0:
+        return []
+    wall = np.flatnonzero(host0.ptype == WALL)
+    ref = host0.ref[wall]
+    if cfg.dim == 2:
+        pts = pts.copy()
+        pts[:, 1] = 0.0
+    out = []
+    h = 2.0 * cfg.mps.dx
+    for p in pts:
+        d = np.linalg.norm(ref - p, axis=1)
+        sel = d < h
+        if not sel.any():
+            sel = d <= d.min() + 1e-12
+        w = np.maximum(h - d[sel], 1e-12)
+        out.append((wall[sel], w / w.sum()))
+    return out
+
+
+class ProbesCsv(CsvWriter):
+    """probes.csv: wall pressure [Pa] at each output.probes point (only when points are listed)."""
+
+    name = "probes.csv"
+
+    def __init__(self, sim):
+        super().__init__(sim)
+        self.stencils = probe_stencils(sim.cfg, sim.host0)
+        self.active = bool(self.stencils)
+
+    def header(self):
+        return "t," + ",".join(f"p_{k}" for k in range(len(self.stencils))) + "\n"
+
+    def pressures(self, host) -> list[float]:
+        return [float(np.dot(host.p[i], w)) for i, w in self.stencils]
+
+    def row(self, sim, step):
+        ps = self.pressures(sim.backend.snapshot(sim.state))
+        return f"{step.t:.9g}," + ",".join(f"{v:.9g}" for v in ps) + "\n"
+
+
+class Snapshots(Writer):
+    """snapshots/particles_NNNNN.vtu every time.output_interval s (and at t = 0) plus snapshots.pvd,
+    when output.vtu is on and the interval is positive."""
+
+    def __init__(self, sim):
+        cfg = sim.cfg
+        self.interval, self.half_dt = cfg.time.output_interval, 0.5 * sim.prm.dt
+        self.enabled = cfg.output.vtu and self.interval > 0
+        self.run_dir = None
+        self.snaps: list[tuple[float, str]] = []
+        self.next = self.interval
+
+    def open(self, sim, run_dir, resume):
+        self.run_dir = Path(run_dir)
+        if resume is not None:
+            self.snaps = [tuple(x) for x in resume.header["snapshots"]]
+            self.next = float(resume.header["next_output"])
+        if self.enabled:
+            (self.run_dir / "snapshots").mkdir(exist_ok=True)
+            if resume is None:
+                self.snapshot(sim)
+
+    def due(self, number, t):
+        return self.enabled and t >= self.next - self.half_dt
+
+    def write(self, sim, step):
+        self.snapshot(sim)
+        self.next += self.interval
+
+    def snapshot(self, sim):
+        h = sim.backend.snapshot(sim.state)
+        name = f"snapshots/particles_{len(self.snaps):05d}.vtu"
+        write_vtu(self.run_dir / name, h.pos, {
+            "velocity": h.vel.astype(np.float64), "pressure": h.p.astype(np.float64),
+            "number_density": h.n.astype(np.float64), "type": h.ptype.astype(np.int8),
+            "surface": h.surf.astype(np.int8),
+        }, field_data={"TimeValue": sim.t})
+        self.snaps.append((sim.t, name))
+        write_pvd(self.run_dir / "snapshots.pvd", self.snaps)
+
+    def schedule(self):
+        return {"snapshots": self.snaps, "next_output": self.next}
+
+
+class Checkpoints(Writer):
+    """checkpoints/ckpt_*.npz every output.checkpoint_interval s of simulated time (0 = none).  ``save()``
+    writes one (the loop's: it flushes every writer and stores their schedules)."""
+
+    def __init__(self, sim, save):
+        self.every, self.half_dt = sim.cfg.output.checkpoint_interval, 0.5 * sim.prm.dt
+        self.save = save
+        self.next = self.every
+
+    def open(self, sim, run_dir, resume):
+        if resume is not None:
+            self.next = float(resume.header["next_checkpoint"])
+
+    def due(self, number, t):
+        return self.every > 0 and t >= self.next - self.half_dt
+
+    def write(self, sim, step):
+        self.next += self.every  # before saving: the checkpoint stores the next one's time
+        self.save()
+
+    def schedule(self):
+        return {"next_checkpoint": self.next}
+
+
+class Progress(Writer):
+    """The progress bar on stderr (tqdm; nothing if it is not installed): on a terminal it redraws
+    often, into a log file (make, compare) a line every 30 s."""
+
+    def __init__(self, n_steps: int, t_end: float):
+        self.n_steps, self.t_end = n_steps, t_end
+        self.bar = None
+
+    def open(self, sim, run_dir, resume):
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            return
+        tty = sys.stderr.isatty()
+        self.bar = tqdm(total=self.n_steps, initial=sim.step_no, unit="step", dynamic_ncols=True, file=sys.stderr,
+                        mininterval=0.2 if tty else 30.0, ascii=not tty,
+                        bar_format="{l_bar}{bar}| {n_fmt}/{total_fmt} steps [{elapsed}<{remaining}, {rate_fmt}] {postfix}")
+
+    def due(self, number, t):
+        return self.bar is not None
+
+    def write(self, sim, step):
+        self.bar.update(1)
+        if step.number % 20 == 0:
+            self.bar.set_postfix_str(f"t={step.t:.3f}/{self.t_end:g} s, PPE it {step.info.ppe_iters}, "
+                                     f"Fx={step.force[0]:.1f} N", refresh=False)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def file_writers(sim, save_checkpoint) -> list[Writer]:
+    """The files of a run folder, in the order they are written after a step (the checkpoint last, so
+    that it holds this step's rows and snapshot).  A new output is a Writer subclass added here."""
+    return [ForcesCsv(sim), DiagnosticsCsv(sim), ProbesCsv(sim), Snapshots(sim), Checkpoints(sim, save_checkpoint)]
