@@ -11,7 +11,8 @@ whose ``due(number, t)`` is true, in the order of the list.  A writer
 - ``schedule()``: what a checkpoint must store to continue its schedule (merged into the header);
 - ``close()``: safe to call twice, or before ``open``.
 
-A new output (a wave gauge, say) is a Writer subclass added to :func:`file_writers`.
+A new output (a wave gauge, say) is a Writer subclass added to :func:`file_writers`; the
+:class:`Checkpoints` writer comes after all of them.
 """
 from __future__ import annotations
 
@@ -317,7 +318,8 @@ class Progress(Writer):
             self.bar = None
 
 
-def file_writers(sim, save_checkpoint) -> list[Writer]:
-    """The files of a run folder, in the order they are written after a step (the checkpoint last, so
-    that it holds this step's rows and snapshot).  A new output is a Writer subclass added here."""
-    return [ForcesCsv(sim), DiagnosticsCsv(sim), ProbesCsv(sim), Snapshots(sim), Checkpoints(sim, save_checkpoint)]
+def file_writers(sim) -> list[Writer]:
+    """The files of a run folder, in the order they are written after a step.  A new output is a Writer
+    subclass added here.  (The loop writes the checkpoint after all of them, so that it holds every
+    row and snapshot of its step.)"""
+    return [ForcesCsv(sim), DiagnosticsCsv(sim), ProbesCsv(sim), Snapshots(sim)]

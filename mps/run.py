@@ -10,6 +10,9 @@ Run folder::
     probes.csv         t, p_0, p_1, ...  [Pa]  wall pressure probes (when probes are listed)
     summary.json       counts, steps, wall time, particle-steps/s, PPE iterations, status
     snapshots/*.vtu + snapshots.pvd   particles for ParaView
+
+Each file is a writer on its own schedule (mps/outputs.py), each divergence test a guard
+(mps/guards.py); Simulation.run steps, asks the guards, and hands the step to the writers that are due.
 """
 from __future__ import annotations
 
@@ -246,7 +249,7 @@ class Simulation:
         if run_dir is not None:
             run_dir = Path(run_dir)
             self._record_start(run_dir, argv, resume)
-            writers += outputs.file_writers(self, save_checkpoint)
+            writers += [*outputs.file_writers(self), outputs.Checkpoints(self, save_checkpoint)]  # checkpoint last
         if cfg.output.progress if progress is None else progress:
             writers.append(outputs.Progress(n_steps, t_end))
         guards = default_guards(self)
@@ -279,18 +282,7 @@ class Simulation:
             finally:
                 for w in writers:
                     w.close()
-        wall = time.perf_counter() - wall0
-        it = np.asarray(iters) if iters else np.zeros(1)
-        done = self.step_no - step0
-        summary.update({
-            "status": status, "message": message, "steps": self.step_no, "t_reached_s": self.t,
-            "wall_time_s": wall,
-            "particle_steps_per_s": self.counts["total"] * done / wall if wall > 0 else None,
-            "ppe_iterations_mean": float(it.mean()), "ppe_iterations_max": int(it.max()),
-            "neighbour_list_builds": int(self.state.n_builds),
-        })
-        if resume is not None:
-            summary["wall_time_note"] = f"wall time and speed of the resumed part only ({done} steps)"
+        self._summary_end(summary, status, message, time.perf_counter() - wall0, self.step_no - step0, iters, resume)
         if run_dir is not None:
             _write_json(run_dir / "summary.json", summary)
         res = RunResult(run_dir, summary, np.asarray(history.times), np.asarray(history.forces).reshape(-1, 3))
@@ -328,6 +320,21 @@ class Simulation:
         if resume is not None:
             summary["resumed_from"] = {"checkpoint": resume.path.name, "step": resume.step, "t_s": resume.t}
         return summary
+
+    def _summary_end(self, summary: dict, status: str, message: str, wall: float, done: int, iters: list,
+                     resume) -> None:
+        """What summary.json adds when the loop has ended: status, steps, wall time ``wall`` [s] of the
+        ``done`` steps of this call, PPE iterations."""
+        it = np.asarray(iters) if iters else np.zeros(1)
+        summary.update({
+            "status": status, "message": message, "steps": self.step_no, "t_reached_s": self.t,
+            "wall_time_s": wall,
+            "particle_steps_per_s": self.counts["total"] * done / wall if wall > 0 else None,
+            "ppe_iterations_mean": float(it.mean()), "ppe_iterations_max": int(it.max()),
+            "neighbour_list_builds": int(self.state.n_builds),
+        })
+        if resume is not None:
+            summary["wall_time_note"] = f"wall time and speed of the resumed part only ({done} steps)"
 
     def _record_start(self, run_dir: Path, argv, resume) -> None:
         """config.toml and provenance.json before the first step; a resume adds to provenance's 'resumes'."""
