@@ -117,7 +117,7 @@ def hydrostatic_cylinder(cfg):
                        "mps": {"dim": 2, "dx": 0.01}, "time": {"t_end": 5.0}})
 def box_sway(cfg):
     """Rectangular tank (width along x, height along z; length along y in 3D) under sway.
-    Linear theory: omega_n^2 = g k_n tanh(k_n h), k_n = n pi / width (first mode 0.848 Hz at the
+    Linear theory: omega_n^2 = g k_n tanh(k_n h), k_n = n pi / width (first mode 0.758 Hz at the
     defaults: width 1 m, depth 0.3 m).
     Run: mps run box_sway --freq 0.7 --t-end 5 --out runs/box"""
     return _box(cfg)
