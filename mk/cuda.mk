@@ -10,3 +10,10 @@ L0        ?= 0.02,0.015,0.01
 
 bench-gpu: $(STAMP)
 	$(PY) -m mps.bench_gpu --steps $(GPU_STEPS) --cpu-steps $(CPU_STEPS) --l0 $(L0) --json runs/bench-gpu.json
+
+# make bench-ppe     PPE solvers side by side on the same matrices (Jacobi-PCG, AMG-CG, ILU-CG, SuperLU):
+#                    PPE_CASE=cylinder|tank (issue 12)
+PPE_CASE ?= cylinder
+.PHONY: bench-ppe
+bench-ppe: $(STAMP)
+	$(PY) -m mps.bench_ppe --case $(PPE_CASE) --json runs/bench-ppe-$(PPE_CASE).json

@@ -1,0 +1,173 @@
+"""``make bench-ppe``: PPE solvers side by side on the same matrices (issue 12, item 2).
+
+A run of a case is advanced to a time where the tank moves, then the pressure system of the next
+steps (matrix A = -<lap>, right-hand side b, the warm start from the last pressure) is taken from
+the CPU backend and solved by each candidate, in one process on the same machine:
+
+* ``jacobi-pcg``: the project's solver (``cpu_kernels.pcg``, numba), warm start: what runs today;
+* ``jacobi-pcg-cold``: the same from x = 0 (what the warm start is worth);
+* ``amg-cg``: conjugate gradients preconditioned by one V-cycle of smoothed-aggregation AMG
+  (PyAMG); the hierarchy is built once per neighbour list, so its set-up is shown apart;
+* ``splu``: a sparse direct solve (SuperLU, 2D sizes), the factorisation shown apart;
+* ``ilu-cg``: CG with an incomplete-LU preconditioner (scipy ``spilu``, drop tolerance 1e-4).
+
+Every solve stops at the run's relative residual ``mps.ppe_rtol``; the table gives iterations,
+wall time, the true relative residual |b - A x| / |b| and the largest pressure difference from the
+direct solution relative to the largest pressure (what a solver's stopping point does to the
+load).  Usage: python -m mps.bench_ppe [--case cylinder|tank] [--steps N] [--t0 T] [--json F]
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+
+from .backends import cpu_kernels as K
+from .bench import cpu_name
+from .run import Simulation, resolve_config
+from .step import advance
+
+CASES = {
+    # the issue-12 table: the 2D cylinder at 10 mm and the Faltinsen et al. 2000 tank at 10 mm
+    "cylinder": ("cylinder_sway_2d", {"mps": {"dx": 0.01}, "motion": {"frequency": 1.2}}),
+    "tank": ("box_sway", {"tank": {"width": 1.73, "height": 1.15, "fill": 0.6 / 1.15},
+                          "motion": {"amplitude": 0.032, "frequency": 1.0 / 1.3}, "mps": {"dx": 0.01}}),
+}
+
+
+def capture(case: str, t0: float, steps: int):
+    """Advance ``case`` to t0, then return the PPE systems of the next ``steps`` steps."""
+    name, over = CASES[case]
+    cfg = resolve_config(name, [over, {"time": {"output_interval": 0.0}}])
+    sim = Simulation(cfg)
+    be, st = sim.backend, sim.state
+    while sim.t < t0:
+        sim.t = advance(be, st, cfg, sim.t).t
+    systems = []
+    orig = be.solve_ppe
+
+    def grab(s):
+        x0 = s.p.astype(np.float64)
+        x0[s.diag == 1.0] = 0.0
+        systems.append((s.diag.astype(np.float64), s.vals.astype(np.float64), s.ptr.copy(), s.idx.copy(),
+                        s.rhs.astype(np.float64), x0))
+        return orig(s)
+
+    be.solve_ppe = grab
+    for _ in range(steps):
+        sim.t = advance(be, st, cfg, sim.t).t
+    be.solve_ppe = orig
+    return sim, systems
+
+
+def to_csr(diag, vals, ptr, idx):
+    import scipy.sparse as sp
+
+    n = diag.shape[0]
+    rows = np.repeat(np.arange(n), np.diff(ptr))
+    A = sp.csr_matrix((vals, (rows, idx)), shape=(n, n)) + sp.diags(diag)
+    A.eliminate_zeros()
+    return A.tocsr()
+
+
+def _cg(A, b, x0, rtol, M=None, maxiter=5000):
+    """scipy CG with the project's stopping rule (|r| <= rtol |b|); returns x and the iterations."""
+    from scipy.sparse.linalg import cg
+
+    it = [0]
+
+    def cb(_):
+        it[0] += 1
+
+    x, info = cg(A, b, x0=x0, rtol=rtol, atol=0.0, maxiter=maxiter, M=M, callback=cb)
+    return x, it[0]
+
+
+def solve_all(system, rtol: float) -> list[dict]:
+    import scipy.sparse.linalg as spla
+
+    diag, vals, ptr, idx, b, x0 = system
+    A = to_csr(diag, vals, ptr, idx)
+    bn = float(np.linalg.norm(b))
+    rows = []
+
+    t = time.perf_counter()
+    lu = spla.splu(A.tocsc())
+    t_fact = time.perf_counter() - t
+    t = time.perf_counter()
+    x_ref = lu.solve(b)
+    t_sol = time.perf_counter() - t
+    pscale = float(np.max(np.abs(x_ref))) or 1.0
+
+    def row(name, x, iters, wall, setup=0.0):
+        rows.append({"solver": name, "iterations": int(iters), "solve_s": wall, "setup_s": setup,
+                     "residual": float(np.linalg.norm(b - A @ x)) / bn,
+                     "dp_rel": float(np.max(np.abs(x - x_ref))) / pscale})
+
+    row("splu", x_ref, 1, t_sol, t_fact)
+    for name, start in (("jacobi-pcg", x0), ("jacobi-pcg-cold", np.zeros_like(x0))):
+        x = start.copy()
+        t = time.perf_counter()
+        it, _ = K.pcg(diag, vals, ptr, idx, b, x, rtol, 100000)
+        row(name, x, it, time.perf_counter() - t)
+    try:
+        import pyamg
+
+        t = time.perf_counter()
+        ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric")
+        M = ml.aspreconditioner(cycle="V")
+        t_setup = time.perf_counter() - t
+        t = time.perf_counter()
+        x, it = _cg(A, b, x0.copy(), rtol, M=M)
+        row("amg-cg", x, it, time.perf_counter() - t, t_setup)
+    except ImportError:
+        pass
+    t = time.perf_counter()
+    ilu = spla.spilu(A.tocsc(), drop_tol=1e-4, fill_factor=10)
+    M = spla.LinearOperator(A.shape, ilu.solve)
+    t_setup = time.perf_counter() - t
+    t = time.perf_counter()
+    x, it = _cg(A, b, x0.copy(), rtol, M=M)
+    row("ilu-cg", x, it, time.perf_counter() - t, t_setup)
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--case", choices=sorted(CASES), default="cylinder")
+    ap.add_argument("--t0", type=float, default=0.5, help="simulated time before the systems are taken [s]")
+    ap.add_argument("--steps", type=int, default=3, help="number of consecutive systems solved")
+    ap.add_argument("--json", help="also write the rows to this file")
+    a = ap.parse_args(argv)
+    sim, systems = capture(a.case, a.t0, a.steps)
+    rtol = sim.cfg.mps.ppe_rtol
+    K.pcg(*systems[0][:5], systems[0][5].copy(), rtol, 10)  # compile before timing
+    per = {}
+    for s in systems:
+        for r in solve_all(s, rtol):
+            per.setdefault(r["solver"], []).append(r)
+    n = systems[0][0].shape[0]
+    unknowns = int(np.count_nonzero(systems[0][0] != 1.0))
+    import numba
+
+    print(f"\nmachine: {cpu_name()}, {os.cpu_count()} logical CPUs, numba threads {numba.get_num_threads()}")
+    print(f"case {a.case} ({CASES[a.case][0]}), {n} particles, {unknowns} unknowns, "
+          f"{int(systems[0][2][-1])} pairs, systems at t = {a.t0:g} s + {a.steps} steps, rtol {rtol:g}\n")
+    print("| solver | iterations | solve ms | set-up ms | true residual | max dp / max p |")
+    print("|---|---:|---:|---:|---:|---:|")
+    out = []
+    for name, rs in per.items():
+        m = {k: float(np.mean([r[k] for r in rs])) for k in ("iterations", "solve_s", "setup_s", "residual", "dp_rel")}
+        out.append({"solver": name, **m})
+        print(f"| {name} | {m['iterations']:.0f} | {1e3 * m['solve_s']:.2f} | {1e3 * m['setup_s']:.2f} | "
+              f"{m['residual']:.1e} | {m['dp_rel']:.1e} |")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump({"case": a.case, "particles": n, "unknowns": unknowns, "rtol": rtol, "rows": out}, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
