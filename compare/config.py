@@ -4,9 +4,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-
-class ConfigError(ValueError):
-    """Bad input: the message names the offending file, key or value."""
+from sloshcase.config import ConfigError  # one error class for bad input, whichever layer finds it
 
 
 def load_toml(path) -> dict:

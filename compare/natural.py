@@ -13,7 +13,7 @@ import math
 import sys
 from functools import lru_cache
 
-from mps.physics.motion import stop_instant
+from sloshcase.motion import stop_instant
 
 from . import metrics, theory as th
 from .runs import Run, find_runs, load_run
@@ -29,16 +29,13 @@ def theory_frequency(radius: float, fill: float, g: float) -> float:
 
 def analyse(run: Run, skip_periods: float = 0.5) -> dict:
     """free_decay of the run's Fx after the stop, with the theory's f_1 and the deviation from it."""
-    mo = run.motion
-    stop = float(mo.get("stop_time", 0.0))
+    case = run.case
+    stop = case.motion.stop_time
     if stop <= 0:
         raise ConfigError(f"{run.path}: motion.stop_time is 0, not a free-decay run")
-    tank = run.config.get("tank", {})
-    if tank.get("shape", "cylinder") != "cylinder":
+    if case.tank.shape != "cylinder":
         raise ConfigError(f"{run.path}: free-decay theory is for the cylinder only")
-    radius, fill = float(tank.get("radius", 0.235)), float(tank.get("fill", 0.5))
-    g = float(run.config.get("fluid", {}).get("g", 9.81))
-    f1 = theory_frequency(radius, fill, g)
+    f1 = theory_frequency(case.tank.radius, case.tank.fill, case.fluid.g)
     ts = stop_instant(stop, run.frequency, run.ramp_time)
     r = metrics.free_decay(run.t, run.fx, ts + skip_periods / f1, f1)
     return {"run": str(run.path), "solver": run.label, "dim": run.dim, "resolution_m": run.resolution,

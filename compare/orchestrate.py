@@ -20,19 +20,21 @@ import subprocess
 import sys
 from pathlib import Path
 
+from sloshcase.cli import SHARED, add_flag
+
 from .config import ConfigError, data_dir, load_toml
 
 
 def add_parser(sub):
     p = sub.add_parser("run", help="run MPS and OpenFOAM (reusing finished runs), then report",
                        description=__doc__)
-    p.add_argument("--freq", type=float, nargs="*", help="frequencies [Hz] (default: the preset's, else 1.2)")
+    add_flag(p, SHARED["freq"], nargs="*", help="frequencies [Hz] (default: the preset's, else 1.2)")
     p.add_argument("--res", default="coarse", help="preset of data/resolutions.toml (demo|coarse|medium|paper)")
     p.add_argument("--study", action="store_true", help="the [convergence] preset: three resolutions each")
     p.add_argument("--solver", choices=["both", "mps", "openfoam"], default="both")
     p.add_argument("--backend", default="cpu", help="MPS backend (cpu|cuda)")
     p.add_argument("--np", type=int, default=1, help="OpenFOAM MPI processes")
-    p.add_argument("--t-end", type=float, help="override the preset's simulated time [s]")
+    add_flag(p, SHARED["t_end"], help="override the preset's simulated time [s] (time.t_end)")
     p.add_argument("--root", default="runs", help="root folder of the run folders")
     p.add_argument("--report", help="write the report of these runs to this folder")
     p.add_argument("--dry-run", action="store_true", help="print the commands, run nothing")

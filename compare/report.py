@@ -193,11 +193,12 @@ def frequency_page(f: float, by_solver: dict, thr: dict, out: Path, case_config:
     fs = score.score_frequency(f, primary, thr, case_config)
     cfg = next((r.config for r in primary.values()), case_config)
     lines = [f"# Sloshing force at f = {f:g} Hz", ""]
-    if cfg:
-        tk, mo = cfg.get("tank", {}), cfg.get("motion", {})
-        lines.append(f"Tank: {tk.get('shape', 'cylinder')}, R = {tk.get('radius', '?')} m, L = {tk.get('length', '?')} m, "
-                     f"fill {tk.get('fill', '?')}; sway x = A sin(2 pi f t), A = {mo.get('amplitude', '?')} m, "
-                     f"ramp {mo.get('ramp_time', 0.0)} s (0 = impulsive). Force Fx of the liquid on the whole tank.")
+    case = score.case_of(cfg) if cfg else None
+    if case:
+        tk, mo = case.tank, case.motion
+        lines.append(f"Tank: {tk.shape}, R = {tk.radius} m, L = {tk.length} m, "
+                     f"fill {tk.fill}; sway x = A sin(2 pi f t), A = {mo.amplitude} m, "
+                     f"ramp {mo.ramp_time} s (0 = impulsive). Force Fx of the liquid on the whole tank.")
     if fs.missing:
         lines.append(f"Missing sources: {', '.join(fs.missing)}.")
     lines.append("")
@@ -209,8 +210,7 @@ def frequency_page(f: float, by_solver: dict, thr: dict, out: Path, case_config:
         if th.resonant_mode(modes, 2 * math.pi * f) is None:
             tt = np.linspace(0.0, float(any_run.t[-1]), max(2000, int(any_run.t[-1] * f * 200)))
             try:
-                ft, _ = th.force_history(modes, tt, any_run.amplitude, f,
-                                         float(cfg["tank"].get("length", 1.0)), any_run.ramp_time)
+                ft, _ = th.force_history(modes, tt, any_run.amplitude, f, case.tank.length, any_run.ramp_time)
                 th_hist = (tt, ft)
             except ValueError:
                 th_hist = None
@@ -262,7 +262,7 @@ def frequency_page(f: float, by_solver: dict, thr: dict, out: Path, case_config:
 
 
 def _snapshot_rows(primary, fs, d: Path, cfg):
-    radius = float((cfg or {}).get("tank", {}).get("radius", 0.235))
+    radius = score.case_of(cfg or {}).tank.radius
     rows = {}
     for key, run in primary.items():
         pvd = run.snapshots_pvd
@@ -287,9 +287,9 @@ def _snapshot_rows(primary, fs, d: Path, cfg):
 def sweep_page(scores, studies, out: Path, runs: list[Run], config: dict | None):
     lines = ["# Sloshing validation: frequency sweep", ""]
     cfg = config or (runs[0].config if runs else None)
-    modes = score.theory_modes(cfg) if cfg else None
-    length = float(cfg["tank"].get("length", 1.0)) if cfg else 1.0
-    amp = float(cfg["motion"].get("amplitude", 0.015)) if cfg else 0.015
+    case = score.case_of(cfg or {})  # no config at all: the shared defaults (the paper's case)
+    modes = score.theory_modes(case) if cfg else None
+    length, amp = case.tank.length, case.motion.amplitude
     if scores:
         figures.sweep(out / "sweep.png", scores, modes, length, amp)
         lines += ["![Peak force against frequency, all sources](sweep.png)", ""]

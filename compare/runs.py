@@ -13,14 +13,14 @@ from pathlib import Path
 
 import numpy as np
 
+from sloshcase.config import Shared, shared_from_dict
+
 from .config import ConfigError, load_toml
 
 FORCES_HEADER = ["t", "x_tank", "Fx", "Fy", "Fz"]
 
-#: OpenFOAM resolution presets [m] by dimension, used when a run's config names only ``foam.res``
-#: (mirror of foam_cases.config.PRESETS, read from there when importable).
-_FOAM_PRESETS = {2: {"coarse": 0.010, "medium": 0.005, "fine": 0.0025},
-                 3: {"coarse": 0.020, "medium": 0.010, "fine": 0.005}}
+#: summary.json keys holding a run's resolution [m]: MPS particle spacing l0, OpenFOAM cell size h.
+RESOLUTION_KEYS = {"mps": "l0_m", "openfoam": "cell_size_m"}
 
 
 @dataclass
@@ -29,7 +29,8 @@ class Run:
 
     t [s], x_tank [m], fx, fy, fz [N] (liquid on tank, whole tank); solver: 'mps' | 'openfoam';
     frequency [Hz] and amplitude [m] of the sway; resolution [m] (particle spacing or cell size);
-    dim: 2 or 3; config / provenance / summary: the folder's files as dictionaries."""
+    dim: 2 or 3; config / provenance / summary: the folder's files as dictionaries; case: the shared
+    sections of config.toml, typed and validated (sloshcase)."""
     path: Path
     solver: str
     t: np.ndarray
@@ -42,20 +43,30 @@ class Run:
     summary: dict = field(default_factory=dict)
 
     @property
+    def case(self) -> Shared:
+        """[tank], [motion], [fluid], [time] of the run's config.toml, typed (one set of defaults)."""
+        if getattr(self, "_case", None) is None:
+            try:
+                self._case = shared_from_dict(self.config)
+            except ConfigError as e:
+                raise ConfigError(f"{self.path / 'config.toml'}: {e}") from None
+        return self._case
+
+    @property
     def motion(self) -> dict:
         return self.config.get("motion", {})
 
     @property
     def frequency(self) -> float:
-        return float(self.motion["frequency"])
+        return self.case.motion.frequency
 
     @property
     def amplitude(self) -> float:
-        return float(self.motion["amplitude"])
+        return self.case.motion.amplitude
 
     @property
     def ramp_time(self) -> float:
-        return float(self.motion.get("ramp_time", 0.0))
+        return self.case.motion.ramp_time
 
     @property
     def label(self) -> str:
@@ -74,22 +85,14 @@ class Run:
 
     @property
     def resolution(self) -> float | None:
-        """Particle spacing l0 or cell size h [m] of the run, None if the config does not say."""
-        sec = self.config.get(self.solver_section, {})
-        if self.solver == "mps":
-            v = sec.get("dx")
-            return float(v) if v else None
-        if float(sec.get("cell_size", 0.0) or 0.0) > 0:
-            return float(sec["cell_size"])
-        for key in ("cell_size", "h", "cell_size_m"):
-            if key in self.summary:
-                return float(self.summary[key])
-        res = sec.get("res")
-        try:
-            from foam_cases.config import PRESETS
-        except Exception:   # the presets are mirrored above
-            PRESETS = _FOAM_PRESETS
-        return float(PRESETS[self.dim][res]) if res in PRESETS.get(self.dim, {}) else None
+        """Particle spacing l0 or cell size h [m] of the run: what its summary.json says (both solvers
+        write it, RESOLUTION_KEYS), else an explicit mps.dx / foam.cell_size; None if neither says."""
+        v = self.summary.get(RESOLUTION_KEYS.get(self.solver, ""))
+        if isinstance(v, (int, float)) and v > 0:
+            return float(v)
+        key = "dx" if self.solver == "mps" else "cell_size"
+        v = self.config.get(self.solver_section, {}).get(key)
+        return float(v) if isinstance(v, (int, float)) and v > 0 else None
 
     @property
     def snapshots_pvd(self) -> Path | None:

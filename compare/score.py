@@ -11,6 +11,7 @@ from dataclasses import dataclass, asdict, field
 from functools import lru_cache
 
 import numpy as np
+from sloshcase.config import Shared, shared_from_dict
 
 from . import metrics as M
 from . import theory as th
@@ -107,13 +108,19 @@ def _cylinder_modes(radius, fill, rho, g):
     return th.cylinder_theory(radius, fill, 6, rho, g).modes
 
 
-def theory_modes(config: dict) -> th.Modes:
+def case_of(config: dict | Shared) -> Shared:
+    """The typed shared sections ([tank], [motion], [fluid], [time]) of a run's or case's config:
+    read and validated by sloshcase, the one place their defaults live."""
+    return config if isinstance(config, Shared) else shared_from_dict(config)
+
+
+def theory_modes(config: dict | Shared) -> th.Modes:
     """Converged modes (per metre) of the tank in a run's or case's config."""
-    tank, fluid = config.get("tank", {}), config.get("fluid", {})
-    rho, g = float(fluid.get("rho", th.RHO_DEFAULT)), float(fluid.get("g", th.G_DEFAULT))
-    if tank.get("shape", "cylinder") == "box":
-        return th.box_modes(float(tank["width"]), float(tank["fill"]) * float(tank["height"]), 6, rho, g)
-    return _cylinder_modes(float(tank["radius"]), float(tank["fill"]), rho, g)
+    c = case_of(config)
+    t, rho, g = c.tank, c.fluid.rho, c.fluid.g
+    if t.shape == "box":
+        return th.box_modes(t.width, t.fill * t.height, 6, rho, g)
+    return _cylinder_modes(t.radius, t.fill, rho, g)
 
 
 @dataclass
@@ -134,15 +141,15 @@ class TheoryPoint:
         return asdict(self)
 
 
-def theory_point(config: dict, frequency: float) -> TheoryPoint:
-    modes = theory_modes(config)
-    length = float(config.get("tank", {}).get("length", 1.0))
-    amp = float(config.get("motion", {}).get("amplitude", 0.015))
+def theory_point(config: dict | Shared, frequency: float) -> TheoryPoint:
+    c = case_of(config)
+    modes = theory_modes(c)
+    length, amp = c.tank.length, c.motion.amplitude
     a = float(th.force_amplitude(modes, frequency, amp, length)[0])
     ph = math.degrees(float(th.force_phase(modes, frequency)[0]))
     f1 = float(modes.frequency_hz[0])
     impulse = None
-    if float(config.get("motion", {}).get("ramp_time", 0.0)) <= 0.0:
+    if c.motion.ramp_time <= 0.0:
         span = IMPULSE_CYCLES / frequency
         tt = np.linspace(0.0, span, 2001)
         try:
@@ -151,9 +158,8 @@ def theory_point(config: dict, frequency: float) -> TheoryPoint:
             impulse = -modes.impulsive_mass * amp * w * length + float(np.trapezoid(ft, tt))
         except ValueError:   # exact resonance
             impulse = None
-    g = float(config.get("fluid", {}).get("g", th.G_DEFAULT))
     return TheoryPoint(frequency, a, ph, abs(frequency / f1 - 1.0), f1, impulse,
-                       modes.liquid_mass * length * g)
+                       modes.liquid_mass * length * c.fluid.g)
 
 
 @dataclass
@@ -317,14 +323,14 @@ SHARED_KEYS = {"tank": ("shape", "radius", "length", "width", "height", "fill"),
                "motion": ("amplitude", "frequency", "ramp_time"), "fluid": ("rho", "nu", "g")}
 
 
-def config_differences(a: dict, b: dict) -> list[str]:
-    """'section.key a vs b' for every shared case key on which two run configs differ."""
+def config_differences(a: dict | Shared, b: dict | Shared) -> list[str]:
+    """'section.key a vs b' for every shared case key on which two run configs differ (typed: a
+    key one file leaves out has its one default)."""
+    a, b = case_of(a).to_dict(), case_of(b).to_dict()
     out = []
     for sec, keys in SHARED_KEYS.items():
         for k in keys:
-            va, vb = a.get(sec, {}).get(k), b.get(sec, {}).get(k)
-            if va is None or vb is None:
-                continue
+            va, vb = a[sec][k], b[sec][k]
             same = math.isclose(float(va), float(vb), rel_tol=1e-9) if isinstance(va, (int, float)) \
                 and isinstance(vb, (int, float)) else va == vb
             if not same:

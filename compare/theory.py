@@ -305,9 +305,9 @@ def force_phase(modes: Modes, frequency_hz, zeta=0.0) -> np.ndarray:
 
 def tank_motion(t, amplitude: float, frequency: float, ramp_time: float = 0.0, stop_time: float = 0.0):
     """x_T, x_T', x_T'' [m, m/s, m/s^2] of the tank, element by element from the solvers' own
-    ``mps.physics.motion`` (x = A r(t) sin(2 pi f t), its ramp and its stop): one source for the
+    ``sloshcase.motion`` (x = A r(t) sin(2 pi f t), its ramp and its stop): one source for the
     formula.  Zero for t < 0."""
-    from mps.physics import motion
+    from sloshcase import motion
 
     t = np.asarray(t, dtype=float)
     flat = t.reshape(-1)

@@ -14,6 +14,8 @@ import sys
 
 import numpy as np
 
+from sloshcase.config import Fluid, Motion, Tank
+
 from . import theory as th
 from .config import load_toml, ConfigError
 
@@ -53,9 +55,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def resolve_case(args) -> dict:
     """Merge --config with explicit flags into one validated case dictionary (SI units)."""
-    case = {"shape": "cylinder", "radius": 0.235, "length": 0.94, "width": 1.0, "height": 0.5,
-            "fill": 0.5, "amplitude": 0.015, "frequency": [1.0, 1.1, 1.2, 1.3, 1.4],
-            "rho": th.RHO_DEFAULT, "g": th.G_DEFAULT}
+    tank, fluid = Tank(), Fluid()  # the shared defaults (the paper's case), one definition (sloshcase)
+    case = {"shape": tank.shape, "radius": tank.radius, "length": tank.length, "width": tank.width,
+            "height": tank.height, "fill": tank.fill, "amplitude": Motion().amplitude,
+            "frequency": [1.0, 1.1, 1.2, 1.3, 1.4], "rho": fluid.rho, "g": fluid.g}
     if args.config:
         cfg = load_toml(args.config)
         tank, motion, fluid = cfg.get("tank", {}), cfg.get("motion", {}), cfg.get("fluid", {})

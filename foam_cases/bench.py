@@ -12,7 +12,7 @@ import json
 import os
 from pathlib import Path
 
-from mps.bench import cpu_name as _cpu_name  # one definition of the machine's name
+from sloshcase.provenance import machine_name as _cpu_name  # one definition of the machine's name
 
 from . import config, openfoam, runner
 

@@ -14,7 +14,7 @@ import shutil
 from importlib import resources
 from pathlib import Path
 
-from mps.physics.motion import sway_displacement
+from sloshcase.motion import sway_displacement
 
 from . import dictionary, openfoam
 from .config import Config

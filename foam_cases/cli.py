@@ -12,7 +12,18 @@ import argparse
 import sys
 from pathlib import Path
 
+from sloshcase import cli as shared_cli
+from sloshcase.cli import Flag
+
 from . import config, openfoam, runner
+
+#: This tool's own shortcuts; the shared ones (--freq, --amplitude, --fill, --ramp-time, --t-end,
+#: --set, --out, --resume, --force) come from sloshcase.cli.
+FOAM_FLAGS = (
+    Flag("--res", "foam", "res", str, "coarse | medium | fine (foam.res)"),
+    Flag("--mesh", "foam", "mesh", str, "castellated | ogrid (foam.mesh)"),
+    Flag("--np", "foam", "np", int, "MPI processes (foam.np)"),
+)
 
 
 class _Parser(argparse.ArgumentParser):
@@ -29,18 +40,8 @@ def _parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="mesh, smoke-test and run one case into a run folder")
     r.add_argument("--case", help="cylinder_sway | cylinder_sway_2d | hydrostatic_cylinder_2d")
     r.add_argument("--config", type=Path, help="TOML run configuration (e.g. data/case_paper.toml)")
-    r.add_argument("--freq", type=float, help="excitation frequency f [Hz] (motion.frequency)")
-    r.add_argument("--amplitude", type=float, help="sway amplitude A [m] (motion.amplitude)")
-    r.add_argument("--fill", type=float, help="liquid depth / diameter, in (0, 1) (tank.fill)")
-    r.add_argument("--ramp-time", type=float, help="start-up ramp [s]; 0 = impulsive (motion.ramp_time)")
-    r.add_argument("--t-end", type=float, help="simulated time [s] (time.t_end)")
-    r.add_argument("--res", help="coarse | medium | fine (foam.res)")
-    r.add_argument("--mesh", help="castellated | ogrid (foam.mesh)")
-    r.add_argument("--np", type=int, help="MPI processes (foam.np)")
-    r.add_argument("--out", type=Path, help="run folder (must be new or empty); required unless --resume")
-    r.add_argument("--resume", type=Path, metavar="RUN_DIR",
-                   help="continue the run in RUN_DIR from its latest complete time folder (its config.toml; no other options)")
-    r.add_argument("--force", action="store_true", help="replace the contents of a non-empty --out")
+    shared_cli.add_case_flags(r, FOAM_FLAGS)
+    shared_cli.add_run_folder_flags(r, out_type=Path)
     r.add_argument("--skip-smoke-test", action="store_true",
                    help="skip the at-rest smoke test (only for meshes already tested, e.g. in the test suite)")
     r.add_argument("--no-vtk", action="store_true", help="no foamToVTK snapshots")
@@ -48,24 +49,14 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def overrides(a: argparse.Namespace) -> dict:
+    """--case, --set and the shortcut flags as one nested override dictionary (later ones win)."""
     o: dict = {}
-
-    def put(sec, key, val):
-        if val is not None:
-            o.setdefault(sec, {})[key] = val
-
     if a.case is not None:
         o["case"] = a.case
-    put("motion", "frequency", a.freq)
-    put("motion", "amplitude", a.amplitude)
-    put("motion", "ramp_time", a.ramp_time)
-    put("tank", "fill", a.fill)
-    put("time", "t_end", a.t_end)
-    put("foam", "res", a.res)
-    put("foam", "mesh", a.mesh)
-    put("foam", "np", a.np)
+    for d in shared_cli.overrides(a, (*shared_cli.SHARED_FLAGS, *FOAM_FLAGS)):
+        o = config.merge(o, d)
     if a.no_vtk:
-        put("foam", "vtk", False)
+        o = config.merge(o, {"foam": {"vtk": False}})
     return o
 
 
@@ -129,8 +120,7 @@ def cmd_run(a: argparse.Namespace) -> int:
             raise config.ConfigError("motion.amplitude: hydrostatic_cylinder_2d keeps the tank at rest; omit --amplitude")
         cfg = config.load(a.config, ov)
         out = a.out
-        if out.exists() and (not out.is_dir() or (any(out.iterdir()) and not a.force)):
-            raise runner.RunFolderError(f"--out {out}: exists and is not an empty folder (use --force to replace it)")
+        runner.rundir.check_out(out, a.force)  # before the OpenFOAM check; the lock is taken in runner.run
     except (config.ConfigError, runner.RunFolderError) as e:
         print(f"foam_cases: error: {e}", file=sys.stderr)
         return 2

@@ -16,49 +16,16 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-import tomllib
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-
-class ConfigError(ValueError):
-    """Bad configuration: the message names the key, the value and what is allowed."""
-
-
-# --------------------------------------------------------------------------- sections
-@dataclass(frozen=True)
-class Tank:
-    shape: str = "cylinder"  # "cylinder" (axis along y); "box" is an MPS-only shape for now
-    radius: float = 0.235  # m, cylinder radius (D = 0.47 m)
-    length: float = 0.94  # m, extent along y; a 2D result is per metre times this length
-    width: float = 1.0  # m, box only (not used here)
-    height: float = 0.5  # m, box only (not used here)
-    fill: float = 0.5  # -, liquid depth / diameter, in (0, 1)
+from sloshcase.config import (ConfigError, Fluid, Motion, Tank, Time, build_section, check, check_choices, merge,
+                              read_toml, to_toml, validate_shared)
 
 
-@dataclass(frozen=True)
-class Motion:
-    amplitude: float = 0.015  # m, sway amplitude A of x(t) = A r(t) sin(2 pi f t)
-    frequency: float = 1.2  # Hz, f
-    ramp_time: float = 0.0  # s, 0 = impulsive start (paper eq. 9); > 0: r(t) = (1 - cos(pi t/T))/2
-    stop_time: float = 0.0  # s, 0 = sway forever; > 0: the tank stops at its first crest after this time
-    #                         (velocity zero there) and stays put: a free-decay run (natural frequency)
-
-
-@dataclass(frozen=True)
-class Fluid:
-    rho: float = 1000.0  # kg/m^3, liquid (water) density
-    nu: float = 1.0e-6  # m^2/s, liquid kinematic viscosity
-    g: float = 9.81  # m/s^2, gravity magnitude, acting along -z
-
-
-@dataclass(frozen=True)
-class Time:
-    t_end: float = 10.0  # s, simulated time
-    output_interval: float = 0.05  # s, snapshot (field write) interval; 0 = only the end time
-
-
+# [tank], [motion], [fluid], [time]: the shared sections and their one set of ranges (sloshcase),
+# read the same way by the MPS solver.  "box" tanks are MPS-only for now (refused in validate).
 @dataclass(frozen=True)
 class Foam:
     mesh: str = "castellated"  # "castellated" (stair-step Cartesian, stable on v1912) | "ogrid"
@@ -143,8 +110,10 @@ class Config:
 
     @property
     def write_interval(self) -> float:
+        """Field write interval [s]: foam.write_interval, else time.output_interval, at most (and when
+        0) time.t_end -- the end time is always written."""
         w = self.foam.write_interval if self.foam.write_interval > 0 else self.time.output_interval
-        return w if w > 0 else self.time.t_end
+        return min(w, self.time.t_end) if w > 0 else self.time.t_end
 
     @property
     def z_water(self) -> float:
@@ -173,41 +142,6 @@ class Config:
 
 
 # --------------------------------------------------------------------------- building
-def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
-    where = f"{section}.{key}"
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where} = {value!r}: expected true or false")
-        return value
-    if isinstance(default, int):
-        if isinstance(value, bool) or not (isinstance(value, int) or (isinstance(value, float) and value.is_integer())):
-            raise ConfigError(f"{where} = {value!r}: expected an integer")
-        return int(value)
-    if isinstance(default, float):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{where} = {value!r}: expected a number")
-        value = float(value)
-        if not math.isfinite(value):
-            raise ConfigError(f"{where} = {value!r}: expected a finite number")
-        return value
-    if isinstance(default, str):
-        if not isinstance(value, str):
-            raise ConfigError(f"{where} = {value!r}: expected a string")
-        return value
-    raise TypeError(where)
-
-
-def merge(base: dict, update: dict) -> dict:
-    """Recursive dict merge (``update`` wins); neither input is modified."""
-    out = copy.deepcopy(base)
-    for k, v in update.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = merge(out[k], v)
-        else:
-            out[k] = copy.deepcopy(v)
-    return out
-
-
 def from_dict(d: dict) -> Config:
     """Build and validate a :class:`Config` from a (merged) dictionary."""
     valid_top = ["case", *SECTIONS, *FOREIGN_SECTIONS]
@@ -219,15 +153,7 @@ def from_dict(d: dict) -> Config:
         raise ConfigError(f"case = {case!r}; allowed: {', '.join(CASES)}")
     built = {}
     for name, cls in SECTIONS.items():
-        raw = d.get(name, {})
-        if not isinstance(raw, dict):
-            raise ConfigError(f"[{name}] must be a table of key = value pairs")
-        valid = [f.name for f in fields(cls)]
-        for key in raw:
-            if key not in valid:
-                raise ConfigError(f"unknown key '{name}.{key}'; valid keys of [{name}]: {', '.join(valid)}")
-        defaults = cls()
-        built[name] = cls(**{k: _coerce(name, k, v, getattr(defaults, k)) for k, v in raw.items()})
+        built[name] = build_section(name, cls, d.get(name, {}))
     foreign = {}
     for name in FOREIGN_SECTIONS:
         if name in d:
@@ -258,34 +184,14 @@ def _probes(raw: Any) -> tuple:
     return tuple(out)
 
 
-def _range(cond: bool, key: str, value: Any, allowed: str) -> None:
-    if not cond:
-        raise ConfigError(f"{key} = {value!r} is out of range; allowed: {allowed}")
+_range = check
 
 
 def validate(cfg: Config) -> None:
     """Range checks; raises :class:`ConfigError` naming the first offending key."""
-    for (sec, key), allowed in CHOICES.items():
-        v = getattr(getattr(cfg, sec), key)
-        if v not in allowed:
-            raise ConfigError(f"{sec}.{key} = {v!r}; allowed: {', '.join(map(str, allowed))}")
-    t, m, fl, tm, fo = cfg.tank, cfg.motion, cfg.fluid, cfg.time, cfg.foam
-    _range(0 < t.radius <= 100, "tank.radius", t.radius, "0 < radius <= 100 m")
-    _range(0 < t.length <= 1000, "tank.length", t.length, "0 < length <= 1000 m")
-    _range(t.width > 0, "tank.width", t.width, "> 0 m")
-    _range(t.height > 0, "tank.height", t.height, "> 0 m")
-    _range(0.0 < t.fill < 1.0, "tank.fill", t.fill, "0 < fill < 1 (liquid depth / diameter)")
-    _range(0 <= m.amplitude < t.radius, "motion.amplitude", m.amplitude, f"0 <= A < tank.radius = {t.radius:g} m")
-    _range(0 < m.frequency <= 100, "motion.frequency", m.frequency, "0 < f <= 100 Hz")
-    _range(0 <= m.ramp_time <= tm.t_end, "motion.ramp_time", m.ramp_time, f"0 <= ramp_time <= time.t_end = {tm.t_end:g} s")
-    _range(m.stop_time == 0 or m.stop_time >= m.ramp_time, "motion.stop_time", m.stop_time,
-           f"0 (never) or >= motion.ramp_time = {m.ramp_time:g} s")
-    _range(0 < fl.rho <= 1e5, "fluid.rho", fl.rho, "0 < rho <= 1e5 kg/m^3")
-    _range(0 < fl.nu <= 1, "fluid.nu", fl.nu, "0 < nu <= 1 m^2/s")
-    _range(0 <= fl.g <= 100, "fluid.g", fl.g, "0 <= g <= 100 m/s^2")
-    _range(0 < tm.t_end <= 1e5, "time.t_end", tm.t_end, "0 < t_end <= 1e5 s")
-    _range(0 <= tm.output_interval <= tm.t_end, "time.output_interval", tm.output_interval,
-           f"0 <= output_interval <= time.t_end = {tm.t_end:g} s (0 = end time only)")
+    check_choices(cfg, CHOICES)  # first: "box" is refused by name before the shared ranges
+    validate_shared(cfg)  # [tank], [motion], [fluid], [time]: the ranges both solvers share
+    t, tm, fl, fo = cfg.tank, cfg.time, cfg.fluid, cfg.foam
     h_max = 2 * t.radius / 8
     _range(fo.cell_size == 0 or 0 < fo.cell_size <= h_max, "foam.cell_size", fo.cell_size,
            f"0 (use foam.res) or 0 < h <= {h_max:g} m (at least 8 cells across the diameter)")
@@ -310,19 +216,7 @@ def validate(cfg: Config) -> None:
                               f"sqrt(x^2 + z^2) <= {t.radius:g} m" + ("" if cfg.dim == 2 else f", |y| <= {t.length / 2:g} m"))
 
 
-# --------------------------------------------------------------------------- reading / writing
-def read_toml(path: str | Path) -> dict:
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise ConfigError(f"cannot read configuration file {str(path)!r}: {e.strerror}") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: not valid TOML ({e})") from None
-
-
+# --------------------------------------------------------------------------- reading
 def load(path: str | Path | None = None, overrides: dict | None = None) -> Config:
     """Defaults (the paper's case) <- the TOML file at ``path`` <- ``overrides`` (nested dict)."""
     d: dict = {}
@@ -333,23 +227,5 @@ def load(path: str | Path | None = None, overrides: dict | None = None) -> Confi
     return from_dict(d)
 
 
-def to_toml(d: dict) -> str:
-    """Write a configuration dictionary as TOML (tables of scalars and lists of scalars/lists)."""
-
-    def val(v: Any) -> str:
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, (int, float)):
-            return repr(v)
-        if isinstance(v, str):
-            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-        if isinstance(v, (list, tuple)):
-            return "[" + ", ".join(val(x) for x in v) + "]"
-        raise TypeError(f"cannot write {v!r} as TOML")
-
-    lines = [f"{k} = {val(v)}" for k, v in d.items() if not isinstance(v, dict)]
-    for k, v in d.items():
-        if isinstance(v, dict):
-            lines.append(f"\n[{k}]")
-            lines.extend(f"{kk} = {val(vv)}" for kk, vv in v.items())
-    return "\n".join(lines) + "\n"
+__all__ = ["Config", "ConfigError", "CASES", "PRESETS", "SECTIONS", "Tank", "Motion", "Fluid", "Time", "Foam",
+           "from_dict", "load", "merge", "read_toml", "to_toml", "validate"]

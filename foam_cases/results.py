@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mps.physics.motion import sway_displacement
+from sloshcase.motion import sway_displacement
 
 HEADER = ("t", "x_tank", "Fx", "Fy", "Fz")
 _NUM = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?(?:nan|inf)", re.IGNORECASE)

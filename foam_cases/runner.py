@@ -17,16 +17,15 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import platform
 import re
-import shutil
-import socket
-import subprocess
 import sys
 import time
 from datetime import datetime, timezone
 from pathlib import Path
+
+from sloshcase import rundir
+from sloshcase.provenance import provenance as provenance_record
+from sloshcase.rundir import RunFolderError, write_json
 
 from . import case as casemod
 from . import mesh as meshmod
@@ -38,57 +37,26 @@ class SmokeTestFailed(RuntimeError):
     """The at-rest smoke test did not keep the fluid at rest on this mesh."""
 
 
-class RunFolderError(RuntimeError):
-    pass
-
-
 def prepare_folder(out: Path, force: bool) -> None:
-    """Refuse a non-empty ``out`` unless ``force`` (then its contents are removed)."""
-    if out.exists() and not out.is_dir():
-        raise RunFolderError(f"--out {out}: exists and is not a folder")
-    if out.exists() and any(out.iterdir()):
-        if not force:
-            raise RunFolderError(f"--out {out}: folder exists and is not empty (use --force to replace it)")
-        for p in out.iterdir():
-            shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
-    out.mkdir(parents=True, exist_ok=True)
-
-
-def _git(*args: str) -> str:
-    try:
-        r = subprocess.run(["git", *args], cwd=Path(__file__).resolve().parent, capture_output=True,
-                           text=True, timeout=10)
-        return r.stdout.strip() if r.returncode == 0 else ""
-    except (OSError, subprocess.TimeoutExpired):
-        return ""
+    """Refuse a non-empty ``out`` unless ``force`` (then its contents are removed); no lock."""
+    rundir.prepare(out, force)
 
 
 def provenance(argv: list[str], foam_version: str) -> dict:
-    versions = {"python": platform.python_version()}
-    for mod in ("numpy", "gmsh", "meshio", "scipy"):
-        try:
-            versions[mod] = __import__(mod).__version__
-        except Exception:  # noqa: BLE001 - optional packages: record what is there
-            versions[mod] = None
     from . import __version__
-    versions["foam_cases"] = __version__
-    return {
-        "git_revision": _git("rev-parse", "HEAD"),
-        "git_dirty": bool(_git("status", "--porcelain", "--untracked-files=no")),
-        "packages": versions,
+
+    prov = provenance_record(argv, packages=("numpy", "gmsh", "meshio", "scipy"))
+    prov["packages"] = {"python": prov["python"], **prov["packages"], "foam_cases": __version__}
+    prov.update({
+        "solver": "openfoam",
         "openfoam_version": foam_version,
         "openfoam_debian_package": openfoam.debian_package_version(),
         "wm_project_dir": openfoam.environment().get("WM_PROJECT_DIR", ""),
-        "command_line": argv,
-        "host": socket.gethostname(),
-        "platform": platform.platform(),
-        "cpu_count": os.cpu_count(),
-        "started_utc": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-    }
+    })
+    return prov
 
 
-def _write_json(path: Path, obj: dict) -> None:
-    path.write_text(json.dumps(obj, indent=2, sort_keys=False, default=float) + "\n")
+_write_json = write_json  # atomic: temporary file, then rename
 
 
 def smoke_test(cfg: Config, mesh: meshmod.Mesh, mesh_case: Path, dest: Path, record: dict | None = None) -> dict:
@@ -129,12 +97,17 @@ def smoke_test(cfg: Config, mesh: meshmod.Mesh, mesh_case: Path, dest: Path, rec
 
 def run(cfg: Config, out: Path, *, force: bool = False, smoke: bool | None = None,
         argv: list[str] | None = None, timeout: float | None = None, log=print) -> dict:
-    """Run ``cfg`` into the run folder ``out``; returns the summary (also in summary.json)."""
+    """Run ``cfg`` into the run folder ``out``; returns the summary (also in summary.json).  The
+    folder is locked for the whole run (``sloshcase.rundir``): a second run into it is refused."""
     if openfoam.find() is None:
         raise openfoam.FoamError(openfoam.missing_message())
     argv = list(sys.argv if argv is None else argv)
     out = Path(out)
-    prepare_folder(out, force)
+    with rundir.new_run_folder(out, force, warn=lambda m: log(f"[foam_cases] {m}")):
+        return _run(cfg, out, smoke=smoke, argv=argv, timeout=timeout, log=log)
+
+
+def _run(cfg: Config, out: Path, *, smoke: bool | None, argv: list[str], timeout: float | None, log) -> dict:
     (out / "config.toml").write_text(
         "# Full merged configuration of this run (foam_cases); rerun with --config this file.\n"
         + to_toml(cfg.to_dict()))
@@ -340,6 +313,16 @@ def check_resumable(out: Path) -> Config:
 
 
 def resume(out: Path, *, argv: list[str] | None = None, timeout: float | None = None, log=print) -> dict:
+    """Continue the interFoam run in the run folder ``out`` (see :func:`_resume`), holding its lock."""
+    out = Path(out)
+    check_resumable(out)
+    if openfoam.find() is None:
+        raise openfoam.FoamError(openfoam.missing_message())
+    with rundir.locked(out, warn=lambda m: log(f"[foam_cases] {m}")):
+        return _resume(out, argv=argv, timeout=timeout, log=log)
+
+
+def _resume(out: Path, *, argv: list[str] | None = None, timeout: float | None = None, log=print) -> dict:
     """Continue the interFoam run in the run folder ``out`` from its latest complete time folder,
     with the configuration in ``out/config.toml``.  The resumed solver writes its own log
     (``case/log.interFoam.resumeK``) and force file (``postProcessing/forces/<time>/``);

@@ -10,10 +10,10 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import time
 
 import numba
+from sloshcase.provenance import machine_name
 
 from .run import Simulation, resolve_config
 from .step import advance
@@ -21,14 +21,7 @@ from .step import advance
 CASES = [("cylinder_sway", 0.02), ("cylinder_sway_2d", 0.005)]
 
 
-def cpu_name() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
+cpu_name = machine_name  # one definition of the machine's name, shared with foam_cases (sloshcase)
 
 
 def time_case(case: str, dx: float, steps: int, threads: int) -> dict:

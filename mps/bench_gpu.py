@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
+from sloshcase.provenance import machine_name
 import sys
 import time
 from collections import defaultdict
@@ -158,7 +158,7 @@ def main(argv=None):
     bw = bandwidth(dev["name"])
     print(f"\nGPU: {dev['name']} (cc {dev.get('compute_capability')}, {dev.get('memory_GiB')} GiB), "
           f"driver {gi['cuda_driver']}, CUDA runtime {gi['cuda_runtime']}, numba {numba.__version__}, "
-          f"numba-cuda {gi['numba_cuda']}; CPU: {platform.processor() or platform.machine()}, "
+          f"numba-cuda {gi['numba_cuda']}; CPU: {machine_name()}, "
           f"{os.cpu_count()} logical CPUs, {numba.config.NUMBA_NUM_THREADS} numba threads\n")
     print("| backend | l0 [m] | particles | ms/step | particle-steps/s | PPE it | "
           + " | ".join(f"{c} [ms]" for c in COLUMNS) + " | snapshot [ms] |")

@@ -10,19 +10,24 @@ import argparse
 import json
 import sys
 
+from sloshcase import cli as shared_cli
+from sloshcase.cli import Flag
+from sloshcase.rundir import RunFolderError
+
 from . import config as C
+
+#: This tool's own shortcuts; the shared ones (--freq, --amplitude, --fill, --ramp-time, --t-end,
+#: --set, --out, --resume, --force) come from sloshcase.cli.
+MPS_FLAGS = (
+    Flag("--dx", "mps", "dx", float, "particle spacing l0 [m] (mps.dx)"),
+    Flag("--dt", "mps", "dt", float, "time step [s] (mps.dt; 0 = automatic)"),
+    Flag("--dim", "mps", "dim", int, "2 or 3 (mps.dim)"),
+)
+FLAGS = (*shared_cli.SHARED_FLAGS, *MPS_FLAGS)
 
 
 def _overrides(args) -> list[dict]:
-    out = [C.parse_override(s) for s in (args.set or [])]
-    flags = {"dx": ("mps", "dx"), "freq": ("motion", "frequency"), "amplitude": ("motion", "amplitude"),
-             "fill": ("tank", "fill"), "t_end": ("time", "t_end"), "dim": ("mps", "dim"),
-             "ramp_time": ("motion", "ramp_time"), "dt": ("mps", "dt")}
-    for attr, (sec, key) in flags.items():
-        v = getattr(args, attr, None)
-        if v is not None:
-            out.append({sec: {key: v}})
-    return out
+    return shared_cli.overrides(args, FLAGS)
 
 
 def _report(res) -> int:
@@ -38,20 +43,9 @@ def _parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="cmd", required=True)
     r = sub.add_parser("run", help="run a registered case or a TOML case file")
     r.add_argument("case", nargs="?", help="case name (see `mps cases`) or path to a .toml file with a top-level `case` key")
-    r.add_argument("--set", action="append", metavar="SECTION.KEY=VALUE", help="override one value (repeatable)")
-    r.add_argument("--dx", type=float, help="particle spacing l0 [m] (mps.dx)")
-    r.add_argument("--dt", type=float, help="time step [s] (mps.dt; 0 = automatic)")
-    r.add_argument("--dim", type=int, help="2 or 3 (mps.dim)")
-    r.add_argument("--freq", type=float, help="sway frequency [Hz] (motion.frequency)")
-    r.add_argument("--amplitude", type=float, help="sway amplitude [m] (motion.amplitude)")
-    r.add_argument("--ramp-time", dest="ramp_time", type=float, help="start-up ramp [s] (motion.ramp_time)")
-    r.add_argument("--fill", type=float, help="liquid depth / tank height (tank.fill)")
-    r.add_argument("--t-end", dest="t_end", type=float, help="simulated time [s] (time.t_end)")
-    r.add_argument("--out", help="run folder to create (required unless --resume)")
-    r.add_argument("--resume", metavar="RUN_DIR",
-                   help="continue the run in RUN_DIR from its newest valid checkpoint (its config.toml; no other input)")
+    shared_cli.add_case_flags(r, MPS_FLAGS)
+    shared_cli.add_run_folder_flags(r)
     r.add_argument("--backend", default="cpu", help="cpu (default) or cuda")
-    r.add_argument("--force", action="store_true", help="overwrite an existing run folder")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     c = sub.add_parser("cases", help="list the registered cases")
     c.add_argument("--verbose", "-v", action="store_true", help="print each case's docstring")
@@ -84,12 +78,7 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps(info(), indent=2))
             return 0
         if args.resume is not None:
-            opts = {"case": args.case, "--out": args.out, "--force": args.force or None, "--set": args.set,
-                    **{f"--{k.replace('_', '-')}": getattr(args, k) for k in
-                       ("dx", "dt", "dim", "freq", "amplitude", "ramp_time", "fill", "t_end")}}
-            given = [k for k, v in opts.items() if v is not None]
-            if given:
-                raise C.ConfigError(f"--resume takes the configuration from RUN_DIR/config.toml; drop {', '.join(given)}")
+            shared_cli.refuse_with_resume(args, FLAGS, also={"case": args.case, "--out": args.out, "--force": args.force})
             res = resume_run(args.resume, backend=args.backend, argv=["mps", *argv],
                              progress=False if args.quiet else None)
             return _report(res)
@@ -99,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
         res = run_case(cfg, args.out, backend=args.backend, force=args.force, argv=["mps", *argv],
                        progress=False if args.quiet else None)
         return _report(res)
-    except C.ConfigError as e:
+    except (C.ConfigError, RunFolderError) as e:  # bad input, or a run folder in use / not empty
         print(f"mps: error: {e}", file=sys.stderr)
         return 2
     except RunError as e:

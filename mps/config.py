@@ -9,52 +9,17 @@ allowed range.
 """
 from __future__ import annotations
 
-import copy
 import dataclasses
 import math
-import tomllib
-from dataclasses import dataclass, field, fields
-from pathlib import Path
+from dataclasses import dataclass, field
 from typing import Any
 
-
-class ConfigError(ValueError):
-    """Bad configuration: the message names the key, the value and what is allowed."""
-
-
-# --------------------------------------------------------------------------- sections
-@dataclass(frozen=True)
-class Tank:
-    shape: str = "cylinder"  # "cylinder" (axis along y) | "box"
-    radius: float = 0.235  # m, cylinder radius
-    length: float = 0.94  # m, extent along y (tank axis); 2D forces are per metre times this
-    width: float = 1.0  # m, box only: extent along x
-    height: float = 0.5  # m, box only: extent along z
-    fill: float = 0.5  # -, liquid depth / diameter (cylinder) or / height (box), in (0, 1)
+from sloshcase.config import (ConfigError, Fluid, Motion, Tank, Time, build_section, check, check_choices, coerce,
+                              merge, parse_override, parse_value, read_toml, to_toml, validate_shared)
 
 
-@dataclass(frozen=True)
-class Motion:
-    amplitude: float = 0.015  # m, sway amplitude A of x(t) = A r(t) sin(2 pi f t)
-    frequency: float = 1.2  # Hz, f
-    ramp_time: float = 0.0  # s, 0 = impulsive start; > 0: r(t) = (1 - cos(pi t / T)) / 2 for t < T
-    stop_time: float = 0.0  # s, 0 = sway forever; > 0: the tank stops at its first crest after this time
-    #                         (velocity zero there) and stays put: a free-decay run (natural frequency)
-
-
-@dataclass(frozen=True)
-class Fluid:
-    rho: float = 1000.0  # kg/m^3
-    nu: float = 1.0e-6  # m^2/s, kinematic viscosity
-    g: float = 9.81  # m/s^2, gravity magnitude (acts along -z)
-
-
-@dataclass(frozen=True)
-class Time:
-    t_end: float = 10.0  # s, simulated time
-    output_interval: float = 0.05  # s, snapshot interval (0 = no snapshots)
-
-
+# The shared sections, their one set of ranges, --set parsing and the TOML reader/writer live in
+# sloshcase (the OpenFOAM side reads the same ones); re-exported here for the MPS layers.
 @dataclass(frozen=True)
 class Initial:
     kind: str = "fill"  # "fill": still liquid up to the fill level | "column": dam-break column
@@ -111,7 +76,6 @@ SECTIONS = {
 }
 SHARED_SECTIONS = ("tank", "motion", "fluid", "time")
 CHOICES = {
-    ("tank", "shape"): ("cylinder", "box"),
     ("initial", "kind"): ("fill", "column"),
     ("mps", "dim"): (2, 3),
     ("mps", "dummy_pressure"): ("hydrostatic", "parent", "zero"),
@@ -162,45 +126,6 @@ class Config:
 
 
 # --------------------------------------------------------------------------- building
-def _coerce(section: str, key: str, value: Any, default: Any) -> Any:
-    where = f"{section}.{key}"
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise ConfigError(f"{where} = {value!r}: expected true or false")
-        return value
-    if isinstance(default, int):
-        if isinstance(value, bool) or not (isinstance(value, int) or (isinstance(value, float) and value.is_integer())):
-            raise ConfigError(f"{where} = {value!r}: expected an integer")
-        return int(value)
-    if isinstance(default, float):
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(f"{where} = {value!r}: expected a number")
-        value = float(value)
-        if not math.isfinite(value):
-            raise ConfigError(f"{where} = {value!r}: expected a finite number")
-        return value
-    if isinstance(default, str):
-        if not isinstance(value, str):
-            raise ConfigError(f"{where} = {value!r}: expected a string")
-        return value
-    if isinstance(default, list):
-        if not isinstance(value, list):
-            raise ConfigError(f"{where} = {value!r}: expected a list")
-        return value
-    return value
-
-
-def merge(base: dict, update: dict) -> dict:
-    """Recursive dict merge (update wins); neither input is modified."""
-    out = copy.deepcopy(base)
-    for k, v in update.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
-            out[k] = merge(out[k], v)
-        else:
-            out[k] = copy.deepcopy(v)
-    return out
-
-
 def from_dict(d: dict) -> Config:
     """Build and validate a :class:`Config` from a (merged) dictionary."""
     # [foam] belongs to the OpenFOAM side of a shared case file: accepted, not read here.
@@ -214,48 +139,20 @@ def from_dict(d: dict) -> Config:
         raise ConfigError(f"case = {case!r}: expected a string")
     built = {}
     for name, cls in SECTIONS.items():
-        raw = d.get(name, {})
-        if not isinstance(raw, dict):
-            raise ConfigError(f"[{name}] must be a table of key = value pairs")
-        valid = [f.name for f in fields(cls)]
-        for key in raw:
-            if key not in valid:
-                raise ConfigError(f"unknown key '{name}.{key}'; valid keys of [{name}]: {', '.join(valid)}")
-        defaults = cls()
-        kwargs = {k: _coerce(name, k, v, getattr(defaults, k)) for k, v in raw.items()}
-        built[name] = cls(**kwargs)
+        built[name] = build_section(name, cls, d.get(name, {}))
     cfg = Config(case=case, **built)
     validate(cfg)
     return cfg
 
 
-def _range(cond: bool, key: str, value: Any, allowed: str) -> None:
-    if not cond:
-        raise ConfigError(f"{key} = {value!r} is out of range; allowed: {allowed}")
+_range = check
 
 
 def validate(cfg: Config) -> None:
     """Range checks. Raises ConfigError naming the first offending key."""
-    for (sec, key), allowed in CHOICES.items():
-        v = getattr(getattr(cfg, sec), key)
-        if v not in allowed:
-            raise ConfigError(f"{sec}.{key} = {v!r}; allowed: {', '.join(map(str, allowed))}")
-    t, m, fl, tm, m2, ini = cfg.tank, cfg.motion, cfg.fluid, cfg.time, cfg.mps, cfg.initial
-    _range(t.radius > 0, "tank.radius", t.radius, "> 0 m")
-    _range(t.length > 0, "tank.length", t.length, "> 0 m")
-    _range(t.width > 0, "tank.width", t.width, "> 0 m")
-    _range(t.height > 0, "tank.height", t.height, "> 0 m")
-    _range(0.0 < t.fill < 1.0, "tank.fill", t.fill, "0 < fill < 1 (liquid depth / tank height)")
-    _range(m.amplitude >= 0, "motion.amplitude", m.amplitude, ">= 0 m")
-    _range(m.frequency > 0, "motion.frequency", m.frequency, "> 0 Hz")
-    _range(m.ramp_time >= 0, "motion.ramp_time", m.ramp_time, ">= 0 s")
-    _range(m.stop_time == 0 or m.stop_time >= m.ramp_time, "motion.stop_time", m.stop_time,
-           f"0 (never) or >= motion.ramp_time = {m.ramp_time:g} s")
-    _range(fl.rho > 0, "fluid.rho", fl.rho, "> 0 kg/m^3")
-    _range(fl.nu >= 0, "fluid.nu", fl.nu, ">= 0 m^2/s")
-    _range(fl.g >= 0, "fluid.g", fl.g, ">= 0 m/s^2")
-    _range(tm.t_end > 0, "time.t_end", tm.t_end, "> 0 s")
-    _range(tm.output_interval >= 0, "time.output_interval", tm.output_interval, ">= 0 s (0 = no snapshots)")
+    validate_shared(cfg)  # [tank], [motion], [fluid], [time]: the ranges both solvers share
+    check_choices(cfg, CHOICES)
+    t, tm, m2, ini = cfg.tank, cfg.time, cfg.mps, cfg.initial
     size = 2 * t.radius if t.shape == "cylinder" else min(t.width, t.height)
     _range(m2.dx > 0, "mps.dx", m2.dx, "> 0 m")
     _range(m2.dx <= size / 8, "mps.dx", m2.dx, f"<= {size / 8:g} m (at least 8 particles across the tank)")
@@ -312,60 +209,6 @@ def _check_probe(cfg: Config, p: list) -> None:
         raise ConfigError(f"output.probes point {p} is outside the tank; allowed: {what}")
 
 
-# --------------------------------------------------------------------------- reading
-def parse_value(text: str) -> Any:
-    """A ``--set`` value: a TOML value (number, bool, array, quoted string) or a bare word."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
-
-
-def parse_override(item: str) -> dict:
-    """``section.key=value`` -> ``{section: {key: value}}``."""
-    if "=" not in item:
-        raise ConfigError(f"--set {item!r}: expected section.key=value")
-    lhs, rhs = item.split("=", 1)
-    parts = lhs.strip().split(".")
-    if len(parts) == 1 and parts[0] == "case":
-        return {"case": rhs.strip()}
-    if len(parts) != 2 or not all(parts):
-        raise ConfigError(f"--set {item!r}: expected section.key=value (e.g. mps.dx=0.005)")
-    return {parts[0]: {parts[1]: parse_value(rhs.strip())}}
-
-
-def read_toml(path: str | Path) -> dict:
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise ConfigError(f"cannot read configuration file {str(path)!r}: {e.strerror}") from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ConfigError(f"{path}: not valid TOML ({e})") from None
-
-
-def to_toml(d: dict) -> str:
-    """Write a config dictionary as TOML (tables of scalars and lists only)."""
-
-    def val(v):
-        if isinstance(v, bool):
-            return "true" if v else "false"
-        if isinstance(v, (int, float)):
-            return repr(v)
-        if isinstance(v, str):
-            return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-        if isinstance(v, (list, tuple)):
-            return "[" + ", ".join(val(x) for x in v) + "]"
-        raise TypeError(v)
-
-    lines = []
-    for k, v in d.items():
-        if not isinstance(v, dict):
-            lines.append(f"{k} = {val(v)}")
-    for k, v in d.items():
-        if isinstance(v, dict):
-            lines.append(f"\n[{k}]")
-            lines.extend(f"{kk} = {val(vv)}" for kk, vv in v.items())
-    return "\n".join(lines) + "\n"
+__all__ = ["Config", "ConfigError", "SECTIONS", "SHARED_SECTIONS", "Tank", "Motion", "Fluid", "Time", "Initial",
+           "MPS", "Output", "from_dict", "merge", "validate", "parse_override", "parse_value", "read_toml", "to_toml",
+           "coerce"]

@@ -16,10 +16,7 @@ from __future__ import annotations
 import json
 import math
 import os
-import platform
-import shutil
 import signal
-import subprocess
 import threading
 import sys
 import time
@@ -27,6 +24,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from sloshcase import rundir
+from sloshcase.provenance import provenance as provenance_record
+from sloshcase.rundir import write_json
 
 from . import checkpoint as ckpt
 from . import config as C
@@ -114,44 +114,16 @@ def particle_counts(host: HostParticles) -> dict:
 
 
 def prepare_run_dir(out: str | Path, force: bool) -> Path:
-    out = Path(out)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())):
-        if not force:
-            raise RunError(f"run folder {str(out)!r} exists and is not empty; use --force to overwrite it or choose another --out")
-        if out.is_dir():
-            shutil.rmtree(out)
-        else:
-            out.unlink()
-    out.mkdir(parents=True, exist_ok=True)
-    return out
+    """An empty run folder (new, or emptied with ``force``); no lock (``run_case`` takes it)."""
+    return rundir.prepare(out, force)
 
 
 def provenance(backend_info: dict, argv: list[str] | None) -> dict:
-    def git(*a):
-        try:
-            return subprocess.run(["git", *a], capture_output=True, text=True, timeout=5,
-                                  cwd=Path(__file__).resolve().parent).stdout.strip()
-        except Exception:
-            return ""
-
     import numba
-
     import scipy
 
-    return {
-        "git_revision": git("rev-parse", "HEAD"),
-        "git_dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
-        "command_line": argv if argv is not None else sys.argv,
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "numba": numba.__version__,
-        "scipy": scipy.__version__,
-        "host": platform.node(),
-        "machine": f"{platform.machine()} {platform.processor()}".strip(),
-        "cpu_count": os.cpu_count(),
-        "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        **backend_info,
-    }
+    return provenance_record(argv, packages=("numpy", "numba", "scipy"), solver="mps", numpy=np.__version__,
+                             numba=numba.__version__, scipy=scipy.__version__, **backend_info)
 
 
 class _StopRequest:
@@ -198,10 +170,7 @@ def _truncate_rows(path: Path, header: str, rows: int):
     return open(path, "a", buffering=1 << 16)
 
 
-def _write_json(path: Path, obj: dict):
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(obj, indent=2, default=float) + "\n")
-    os.replace(tmp, path)
+_write_json = write_json  # atomic: temporary file, then rename (sloshcase.rundir)
 
 
 # ----------------------------------------------------------------------------- simulation
@@ -486,19 +455,26 @@ def resume_run(run_dir: str | Path, backend="cpu", argv=None, progress=None, war
     cfg = resolve_config(str(run_dir / "config.toml"))
     sim = Simulation(cfg, backend)
     warn = warn or (lambda m: print(f"mps: warning: {m}", file=sys.stderr))
-    try:
-        ck = ckpt.latest_valid(run_dir, sim.config_hash(), sim.counts["total"], sim.backend.dtype, warn=warn)
-    except ckpt.CheckpointError as e:
-        raise RunError(f"cannot resume {run_dir}: {e}") from None
-    sim.restore(ck)
-    return sim.run(run_dir, argv=argv, progress=progress, resume=ck)
+    with rundir.locked(run_dir, warn=warn):  # a second run or resume into this folder is refused
+        try:
+            ck = ckpt.latest_valid(run_dir, sim.config_hash(), sim.counts["total"], sim.backend.dtype, warn=warn)
+        except ckpt.CheckpointError as e:
+            raise RunError(f"cannot resume {run_dir}: {e}") from None
+        sim.restore(ck)
+        return sim.run(run_dir, argv=argv, progress=progress, resume=ck)
 
 
-def run_case(cfg: C.Config, out: str | Path | None, backend="cpu", force=False, argv=None, progress=None) -> RunResult:
-    """Validate everything, then create the run folder and run (nothing is written on bad input)."""
+def run_case(cfg: C.Config, out: str | Path | None, backend="cpu", force=False, argv=None, progress=None,
+             warn=None) -> RunResult:
+    """Validate everything, then create the run folder and run (nothing is written on bad input).
+    The folder is locked while the run writes it: a second run into it (``--force`` or not) is
+    refused with ``sloshcase.RunFolderLocked``; a stale lock of a dead run is taken over (``warn``)."""
     sim = Simulation(cfg, backend)
-    run_dir = prepare_run_dir(out, force) if out is not None else None
-    return sim.run(run_dir, argv=argv, progress=progress)
+    if out is None:
+        return sim.run(None, argv=argv, progress=progress)
+    warn = warn or (lambda m: print(f"mps: warning: {m}", file=sys.stderr))
+    with rundir.new_run_folder(out, force, warn=warn) as run_dir:
+        return sim.run(run_dir, argv=argv, progress=progress)
 
 
 __all__ = ["Simulation", "RunError", "RunResult", "resolve_config", "run_case", "resume_run", "build_particles", "tank_motion"]

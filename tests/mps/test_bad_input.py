@@ -49,7 +49,8 @@ def test_existing_run_folder_is_not_overwritten(tmp_path):
     (out / "forces.csv").write_text("precious\n")
     p = subprocess.run([sys.executable, "-m", "mps", "run", "hydrostatic_cylinder", "--dx", "0.047", "--t-end", "0.01",
                         "--out", str(out), "--quiet"], capture_output=True, text=True, timeout=120)
-    assert p.returncode == 1 and "--force" in p.stderr
+    # exit 2: an existing folder is an input mistake (issue 14 item 8; it was 1 before the run-folder lock)
+    assert p.returncode == 2 and "--force" in p.stderr
     assert (out / "forces.csv").read_text() == "precious\n"
 
 

@@ -1,0 +1,258 @@
+"""The shared sections of a case file, validated once for both solvers and the judge.
+
+A case is a TOML document (``data/case_paper.toml`` documents every key).  Its sections
+``[tank]``, ``[motion]``, ``[fluid]`` and ``[time]`` mean the same thing to the MPS solver and to
+OpenFOAM and are defined here, with one set of ranges; each solver adds its own sections
+(``[mps]``, ``[initial]``, ``[output]``; ``[foam]``) and its own checks on top.
+
+Values are data, never code: every number is checked to be finite and in range, every word to be
+one of a known set, unknown keys are rejected by name, and every error is a :class:`ConfigError`
+whose one-line message names the key, the value and what is allowed.
+
+The ranges where the two solvers used to differ, and the choice made:
+
+* ``fluid.nu``: ``0 <= nu <= 1 m^2/s``.  0 (inviscid) stays allowed: linear potential theory is
+  inviscid and the MPS runs it; the upper bound is OpenFOAM's former one (a sanity bound).
+* ``motion.amplitude``: ``0 <= A <`` half the tank's extent along the sway axis (the cylinder's
+  radius, the box's width / 2).  A sway of the tank's own size is not a sloshing case this suite
+  validates (linear theory, the paper: A / R = 0.064); OpenFOAM refused it already.
+* ``motion.ramp_time <= time.t_end``: a ramp longer than the run is a mistake in the input (the tank
+  would never reach its amplitude; OpenFOAM refused it already).
+* ``time.output_interval >= 0`` only: a run shorter than its snapshot interval is a smoke run, not a
+  mistake (the OpenFOAM side writes its fields at the end time then).
+"""
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+import tomllib
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+
+class ConfigError(ValueError):
+    """Bad configuration: the message names the key, the value and what is allowed."""
+
+
+# --------------------------------------------------------------------------- sections
+@dataclass(frozen=True)
+class Tank:
+    shape: str = "cylinder"  # "cylinder" (axis along y) | "box" (MPS only for now)
+    radius: float = 0.235  # m, cylinder radius (D = 0.47 m)
+    length: float = 0.94  # m, extent along y (tank axis); a 2D force is per metre times this length
+    width: float = 1.0  # m, box only: extent along x
+    height: float = 0.5  # m, box only: extent along z
+    fill: float = 0.5  # -, liquid depth / diameter (cylinder) or / height (box), in (0, 1)
+
+    @property
+    def depth(self) -> float:
+        """Still-liquid depth h [m]."""
+        return self.fill * (2.0 * self.radius if self.shape == "cylinder" else self.height)
+
+    @property
+    def sway_half_extent(self) -> float:
+        """Half the tank's extent along the sway axis x [m]: the radius, or width / 2."""
+        return self.radius if self.shape == "cylinder" else 0.5 * self.width
+
+
+@dataclass(frozen=True)
+class Motion:
+    amplitude: float = 0.015  # m, sway amplitude A of x(t) = A r(t) sin(2 pi f t)
+    frequency: float = 1.2  # Hz, f
+    ramp_time: float = 0.0  # s, 0 = impulsive start (paper eq. 9); > 0: r(t) = (1 - cos(pi t / T)) / 2 for t < T
+    stop_time: float = 0.0  # s, 0 = sway forever; > 0: the tank stops at its first crest after this time
+    #                         (velocity zero there) and stays put: a free-decay run (natural frequency)
+
+
+@dataclass(frozen=True)
+class Fluid:
+    rho: float = 1000.0  # kg/m^3, liquid density
+    nu: float = 1.0e-6  # m^2/s, liquid kinematic viscosity
+    g: float = 9.81  # m/s^2, gravity magnitude (acts along -z)
+
+
+@dataclass(frozen=True)
+class Time:
+    t_end: float = 10.0  # s, simulated time
+    output_interval: float = 0.05  # s, snapshot (field write) interval; 0 = no snapshots (OpenFOAM: end time only)
+
+
+SHARED_SECTIONS = {"tank": Tank, "motion": Motion, "fluid": Fluid, "time": Time}
+SHARED_CHOICES = {("tank", "shape"): ("cylinder", "box")}
+
+
+@dataclass(frozen=True)
+class Shared:
+    """The four shared sections of one case, validated together (:func:`validate_shared`)."""
+
+    tank: Tank = Tank()
+    motion: Motion = Motion()
+    fluid: Fluid = Fluid()
+    time: Time = Time()
+
+    def to_dict(self) -> dict:
+        return {name: dataclasses.asdict(getattr(self, name)) for name in SHARED_SECTIONS}
+
+
+# --------------------------------------------------------------------------- building
+def coerce(section: str, key: str, value: Any, default: Any) -> Any:
+    """``value`` as the type of ``default`` (bool, int, finite float, str, list), else ConfigError."""
+    where = f"{section}.{key}"
+    if isinstance(default, bool):
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where} = {value!r}: expected true or false")
+        return value
+    if isinstance(default, int):
+        if isinstance(value, bool) or not (isinstance(value, int) or (isinstance(value, float) and value.is_integer())):
+            raise ConfigError(f"{where} = {value!r}: expected an integer")
+        return int(value)
+    if isinstance(default, float):
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(f"{where} = {value!r}: expected a number")
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(f"{where} = {value!r}: expected a finite number")
+        return value
+    if isinstance(default, str):
+        if not isinstance(value, str):
+            raise ConfigError(f"{where} = {value!r}: expected a string")
+        return value
+    if isinstance(default, list):
+        if not isinstance(value, list):
+            raise ConfigError(f"{where} = {value!r}: expected a list")
+        return value
+    raise TypeError(where)
+
+
+def build_section(name: str, cls: type, raw: Any):
+    """One section's dataclass from its table: unknown keys refused by name, values coerced."""
+    if not isinstance(raw, dict):
+        raise ConfigError(f"[{name}] must be a table of key = value pairs")
+    valid = [f.name for f in fields(cls)]
+    for key in raw:
+        if key not in valid:
+            raise ConfigError(f"unknown key '{name}.{key}'; valid keys of [{name}]: {', '.join(valid)}")
+    defaults = cls()
+    return cls(**{k: coerce(name, k, v, getattr(defaults, k)) for k, v in raw.items()})
+
+
+def merge(base: dict, update: dict) -> dict:
+    """Recursive dict merge (``update`` wins); neither input is modified."""
+    out = copy.deepcopy(base)
+    for k, v in update.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def check(cond: bool, key: str, value: Any, allowed: str) -> None:
+    """ConfigError '<key> = <value> is out of range; allowed: <allowed>' unless ``cond``."""
+    if not cond:
+        raise ConfigError(f"{key} = {value!r} is out of range; allowed: {allowed}")
+
+
+def check_choices(obj: Any, choices: dict) -> None:
+    """``choices``: {(section, key): allowed values}; ``obj`` has the sections as attributes."""
+    for (sec, key), allowed in choices.items():
+        v = getattr(getattr(obj, sec), key)
+        if v not in allowed:
+            raise ConfigError(f"{sec}.{key} = {v!r}; allowed: {', '.join(map(str, allowed))}")
+
+
+def validate_shared(s: Any) -> None:
+    """The one set of ranges of the shared sections (see the module docstring for the choices).
+    ``s`` is anything with ``tank``, ``motion``, ``fluid``, ``time`` attributes (a solver's Config)."""
+    check_choices(s, SHARED_CHOICES)
+    t, m, fl, tm = s.tank, s.motion, s.fluid, s.time
+    check(0 < t.radius <= 100, "tank.radius", t.radius, "0 < radius <= 100 m")
+    check(0 < t.length <= 1000, "tank.length", t.length, "0 < length <= 1000 m")
+    check(0 < t.width <= 1000, "tank.width", t.width, "0 < width <= 1000 m")
+    check(0 < t.height <= 1000, "tank.height", t.height, "0 < height <= 1000 m")
+    check(0.0 < t.fill < 1.0, "tank.fill", t.fill, "0 < fill < 1 (liquid depth / tank height)")
+    half = "tank.radius" if t.shape == "cylinder" else "tank.width / 2"
+    check(0 <= m.amplitude < t.sway_half_extent, "motion.amplitude", m.amplitude,
+          f">= 0 m and < {half} = {t.sway_half_extent:g} m")
+    check(0 < m.frequency <= 100, "motion.frequency", m.frequency, "> 0 Hz and <= 100 Hz")
+    check(0 <= m.ramp_time <= tm.t_end, "motion.ramp_time", m.ramp_time,
+          f">= 0 s and <= time.t_end = {tm.t_end:g} s (0 = impulsive start)")
+    check(m.stop_time == 0 or m.stop_time >= m.ramp_time, "motion.stop_time", m.stop_time,
+          f"0 (never) or >= motion.ramp_time = {m.ramp_time:g} s")
+    check(0 < fl.rho <= 1e5, "fluid.rho", fl.rho, "0 < rho <= 1e5 kg/m^3")
+    check(0 <= fl.nu <= 1, "fluid.nu", fl.nu, "0 <= nu <= 1 m^2/s (0 = inviscid)")
+    check(0 <= fl.g <= 100, "fluid.g", fl.g, "0 <= g <= 100 m/s^2")
+    check(0 < tm.t_end <= 1e5, "time.t_end", tm.t_end, "0 < t_end <= 1e5 s")
+    check(tm.output_interval >= 0, "time.output_interval", tm.output_interval, ">= 0 s (0 = no snapshots)")
+
+
+def shared_from_dict(d: dict) -> Shared:
+    """The shared sections of a case or run-folder dictionary (other sections ignored), validated.
+    Keys a file leaves out take the defaults above (the paper's case): one set of defaults."""
+    if not isinstance(d, dict):
+        raise ConfigError(f"expected a table of sections, got {type(d).__name__}")
+    s = Shared(**{name: build_section(name, cls, d.get(name, {})) for name, cls in SHARED_SECTIONS.items()})
+    validate_shared(s)
+    return s
+
+
+def load_shared(path: str | Path) -> Shared:
+    """The shared sections of a TOML file, or of ``config.toml`` inside a run folder."""
+    p = Path(path)
+    return shared_from_dict(read_toml(p / "config.toml" if p.is_dir() else p))
+
+
+# --------------------------------------------------------------------------- --set
+def parse_value(text: str) -> Any:
+    """A ``--set`` value: a TOML value (number, bool, array, quoted string) or a bare word."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def parse_override(item: str) -> dict:
+    """``section.key=value`` -> ``{section: {key: value}}`` (``case=NAME`` -> ``{"case": NAME}``)."""
+    if "=" not in item:
+        raise ConfigError(f"--set {item!r}: expected section.key=value")
+    lhs, rhs = item.split("=", 1)
+    parts = lhs.strip().split(".")
+    if len(parts) == 1 and parts[0] == "case":
+        return {"case": rhs.strip()}
+    if len(parts) != 2 or not all(parts):
+        raise ConfigError(f"--set {item!r}: expected section.key=value (e.g. motion.frequency=1.2)")
+    return {parts[0]: {parts[1]: parse_value(rhs.strip())}}
+
+
+# --------------------------------------------------------------------------- TOML files
+def read_toml(path: str | Path) -> dict:
+    """A TOML file as a dictionary; ConfigError (one line) if unreadable or not TOML."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ConfigError(f"cannot read configuration file {str(path)!r}: {e.strerror}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: not valid TOML ({e})") from None
+
+
+def _plain(v: Any) -> Any:
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    return v
+
+
+def to_toml(d: dict) -> str:
+    """A configuration dictionary as TOML text (``tomli_w``; tuples are written as arrays)."""
+    try:
+        return tomli_w.dumps(_plain(d))
+    except TypeError as e:
+        raise TypeError(f"cannot write as TOML: {e}") from None
