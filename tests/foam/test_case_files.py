@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from foam_cases import case, config, dictionary, mesh, results
-from mps.physics.motion import sway_displacement
+from sloshcase.motion import sway_displacement
 
 
 def _params(**over):
@@ -117,7 +117,7 @@ def test_retype_patches(tmp_path):
 
 def test_stop_time_tabulates_a_tank_that_stops():
     """motion.stop_time: the table follows the shared formula and holds still after the stop."""
-    from mps.physics.motion import stop_instant
+    from sloshcase.motion import stop_instant
     cfg, m, p = _params(motion={"stop_time": 2.0, "frequency": 1.0}, time={"t_end": 4.0})
     assert p["motionFunction"] == "tabulated6DoFMotion"
     text = case.motion_table(cfg, 4.0)

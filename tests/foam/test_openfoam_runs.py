@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from foam_cases import config, openfoam, results, runner
-from mps.physics.motion import sway_displacement
+from sloshcase.motion import sway_displacement
 
 pytestmark = [
     pytest.mark.openfoam,

@@ -35,8 +35,9 @@ def test_velocity_is_the_derivative_of_the_displacement():
             continue  # the kinks: the ramp end (d2r jumps) and the stop (a jumps)
         v_fd = (sm.sway_displacement(t + h, A, fr, ramp, stop) - sm.sway_displacement(t - h, A, fr, ramp, stop)) / (2 * h)
         a_fd = (sm.sway_velocity(t + h, A, fr, ramp, stop) - sm.sway_velocity(t - h, A, fr, ramp, stop)) / (2 * h)
-        # central differences, h = 1e-6 s: truncation ~ h^2 x''' ~ 1e-13, rounding ~ 1e-17 / h ~ 1e-11
-        assert sm.sway_velocity(t, A, fr, ramp, stop) == pytest.approx(v_fd, abs=1e-8)
-        assert sm.sway_acceleration(t, A, fr, ramp, stop) == pytest.approx(a_fd, abs=1e-6)
+        # central differences, h = 1e-6 s: measured max error 1.4e-11 m/s (v) and 8.9e-11 m/s^2 (a)
+        # over these 41 instants (rounding ~ 1e-17 / h dominates); tolerances 3.5x and 3.4x that
+        assert sm.sway_velocity(t, A, fr, ramp, stop) == pytest.approx(v_fd, abs=5e-11)
+        assert sm.sway_acceleration(t, A, fr, ramp, stop) == pytest.approx(a_fd, abs=3e-10)
     assert sm.stop_instant(stop, fr, ramp) == pytest.approx(2.25)  # first crest after 2 s at 1 Hz
     assert math.cos(2 * math.pi * fr * 2.25) == pytest.approx(0.0, abs=1e-12)
