@@ -1,7 +1,7 @@
 """Natural sloshing frequency and damping of each run: ``python -m compare free-decay --runs ...``.
 
 A free-decay run sways the tank, stops it at a crest (``motion.stop_time``, see
-``mps.physics.motion.stop_instant``) and records the liquid's free oscillation.  Its frequency is
+``sloshcase.motion.stop_instant``) and records the liquid's free oscillation.  Its frequency is
 the cleanest single number to compare a solver with linear theory: no forcing, no resonance, no
 start-up transient.  The window starts half a theory period after the stop (the stop's own
 transient) and runs to the end of the record.
@@ -51,7 +51,7 @@ def main(args) -> int:
         runs += found or [load_run(p)]
     rows, skipped = [], []
     for r in runs:
-        if float(r.motion.get("stop_time", 0.0)) <= 0:
+        if r.case.motion.stop_time <= 0:
             continue
         try:
             rows.append(analyse(r))

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sloshcase.config import (ConfigError, Fluid, Motion, Tank, Time, build_section, check, check_choices, merge,
+from sloshcase.config import (CaseConfig, ConfigError, Fluid, Motion, Tank, Time, build_section, check, check_choices, merge,
                               read_toml, to_toml, validate_shared)
 
 
@@ -85,12 +85,7 @@ CASES = {
 
 
 @dataclass(frozen=True)
-class Config:
-    case: str
-    tank: Tank
-    motion: Motion
-    fluid: Fluid
-    time: Time
+class Config(CaseConfig):  # case, tank, motion, fluid, time (sloshcase), then the OpenFOAM section
     foam: Foam
     probes: tuple = field(default_factory=tuple)  # ((x, y, z), ...) m, from [output].probes
     foreign: dict = field(default_factory=dict)  # other solvers' sections, kept for config.toml

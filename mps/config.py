@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from sloshcase.config import (ConfigError, Fluid, Motion, Tank, Time, build_section, check, check_choices, coerce,
+from sloshcase.config import (CaseConfig, ConfigError, Fluid, Motion, Tank, Time, build_section, check, check_choices, coerce,
                               merge, parse_override, parse_value, read_toml, to_toml, validate_shared)
 
 
@@ -84,12 +84,7 @@ CHOICES = {
 
 
 @dataclass(frozen=True)
-class Config:
-    case: str
-    tank: Tank
-    motion: Motion
-    fluid: Fluid
-    time: Time
+class Config(CaseConfig):  # case, tank, motion, fluid, time (sloshcase), then the MPS sections
     initial: Initial
     mps: MPS
     output: Output

@@ -86,6 +86,18 @@ SHARED_CHOICES = {("tank", "shape"): ("cylinder", "box")}
 
 
 @dataclass(frozen=True)
+class CaseConfig:
+    """Base of each solver's full configuration: the case name and the four shared sections; a
+    solver's ``Config`` adds its own sections as further fields."""
+
+    case: str
+    tank: Tank
+    motion: Motion
+    fluid: Fluid
+    time: Time
+
+
+@dataclass(frozen=True)
 class Shared:
     """The four shared sections of one case, validated together (:func:`validate_shared`)."""
 

@@ -93,8 +93,9 @@ def test_mps_run_into_a_locked_folder_exits_2_naming_the_holder(tmp_path, extra)
 
 
 def test_two_real_mps_runs_into_one_folder(tmp_path):
-    """The case of issue 14: two `mps run --force --out same`; the second refuses while the first
-    writes, the first completes alone."""
+    """The case of issue 14: two `mps run --force --out same`.  The first is paused (SIGSTOP) once it
+    holds the folder, so that the second certainly starts while the first writes; the second
+    refuses, naming the first's pid, and the first, resumed (SIGCONT), completes alone."""
     run = tmp_path / "run"
     args = [sys.executable, "-m", "mps", "run", "hydrostatic_cylinder", "--dx", "0.047", "--t-end", "0.05",
             "--out", str(run), "--quiet", "--force"]
@@ -103,16 +104,18 @@ def test_two_real_mps_runs_into_one_folder(tmp_path):
         t0 = time.time()
         while not (run / rundir.LOCK_NAME).exists():  # the first has validated and taken the folder
             assert first.poll() is None and time.time() - t0 < 120, first.communicate()
-            time.sleep(0.05)
+            time.sleep(0.01)
+        first.send_signal(signal.SIGSTOP)
         second = subprocess.run(args, capture_output=True, text=True, timeout=300, env=ENV)
+        first.send_signal(signal.SIGCONT)
         out, err = first.communicate(timeout=300)
     finally:
         if first.poll() is None:
             first.kill()
-    if first.returncode == 0 and second.returncode == 0:
-        pytest.fail("both runs completed into one folder")
+    assert second.returncode == 2, second.stderr
+    lines = second.stderr.strip().splitlines()
+    assert len(lines) == 1 and f"pid {first.pid}" in lines[0], second.stderr
     assert first.returncode == 0, err
-    assert second.returncode == 2 and f"pid {first.pid}" in second.stderr, second.stderr
     assert json.loads((run / "summary.json").read_text())["status"] == "completed"
     assert not (run / rundir.LOCK_NAME).exists()
 
