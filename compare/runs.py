@@ -53,10 +53,6 @@ class Run:
         return self._case
 
     @property
-    def motion(self) -> dict:
-        return self.config.get("motion", {})
-
-    @property
     def frequency(self) -> float:
         return self.case.motion.frequency
 
