@@ -31,12 +31,22 @@ def test_stopped_tank_holds_its_displacement():
     e = 1e-7  # displacement and velocity are continuous through the stop
     assert motion.sway_displacement(ts - e, A, f, 0.0, stop) == pytest.approx(x_s, abs=1e-9)
     assert motion.sway_velocity(ts - e, A, f, 0.0, stop) == pytest.approx(0.0, abs=1e-6)
+    # compare.theory.tank_motion (the theory's input) against the closed form written out here:
+    # ramped sine before t_s, held at x(t_s) with v = a = 0 after (measured difference 0; bound a
+    # few ulps of A, A w, A w^2)
     t = np.linspace(0, 4, 801)
     x, v, a = th.tank_motion(t, A, f, 0.5, stop)
-    for ti, xi, vi, ai in zip(t, x, v, a):
-        assert xi == pytest.approx(motion.sway_displacement(ti, A, f, 0.5, stop), abs=1e-15)
-        assert vi == pytest.approx(motion.sway_velocity(ti, A, f, 0.5, stop), abs=1e-14)
-        assert ai == pytest.approx(motion.sway_acceleration(ti, A, f, 0.5, stop), abs=1e-13)
+    w = 2 * math.pi * f
+    crests = (2 * np.arange(20) + 1) / (4 * f)            # cos(w t) = 0
+    assert ts == pytest.approx(crests[crests >= stop][0], abs=1e-15)
+    tt = np.minimum(t, ts)
+    r = np.where(tt < 0.5, 0.5 * (1 - np.cos(math.pi * tt / 0.5)), 1.0)
+    moving = t < ts
+    np.testing.assert_allclose(x, A * r * np.sin(w * tt), rtol=0, atol=1.5e-17)
+    assert np.all(v[~moving] == 0.0) and np.all(a[~moving] == 0.0) and np.all(x[~moving] == x_s)
+    late = moving & (t > 0.5)
+    np.testing.assert_allclose(v[late], A * w * np.cos(w * t[late]), rtol=0, atol=1e-16)
+    np.testing.assert_allclose(a[late], -A * w * w * np.sin(w * t[late]), rtol=0, atol=1e-15)
 
 
 def test_free_decay_fit_recovers_a_noisy_damped_tone():

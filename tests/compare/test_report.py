@@ -57,7 +57,8 @@ def test_scores_have_every_pair_and_numbers(runs_dir):
     by = {(v.pair, v.metric): v for v in fs.verdicts}
     # The two fixtures differ by a 5 % gain: peak and harmonic differences near 5 %, PASS.
     v = by[("MPS vs OpenFOAM", "peak_rel")]
-    assert v.value == pytest.approx(1 / 1.05 - 1, abs=0.02) or v.value == pytest.approx(0.05 / 1.05, abs=0.02)
+    # |a - b| / |b| with b = 1.05 a: 0.05 / 1.05 = 0.0476; measured 0.0463 (the fixtures' noise)
+    assert v.value == pytest.approx(0.05 / 1.05, abs=0.004)
     assert v.verdict == "PASS"
     assert by[("MPS vs OpenFOAM", "xcorr")].value > 0.98
     # The fixture's force is single-peaked (8 % third harmonic), like the paper's at 1.0 Hz.
@@ -71,14 +72,18 @@ def test_scores_have_every_pair_and_numbers(runs_dir):
     vi = by[("MPS vs theory", "impulse_rel")]
     assert vi.verdict == "PASS" and 0.03 < vi.value < 0.12
     # At 1.0 Hz the theory applies (detuning 0.16) and the fixture follows it (3 % damping, 8 % 3rd).
+    # (measured 0.058 against the 0.25 threshold: PASS)
     vt = by[("MPS vs theory", "harmonic_rel")]
-    assert vt.verdict in ("PASS", "FAIL") and vt.value < 0.25
+    assert vt.verdict == "PASS" and vt.value < 0.12
     # Near resonance, theory comparisons are N/A with the reason.
     fs12 = score.score_frequency(1.2, {"mps": load_run(runs_dir / "mps_f1.2_dx10")}, thr)
     # (the start impulse and the weight hold at every frequency, and are scored there too; the
     # fixture's third harmonic spoils its impulse at 1.2 Hz, not its weight)
     assert [v.verdict for v in fs12.verdicts if v.metric == "weight_rel"] == ["PASS"]
-    assert [v.verdict for v in fs12.verdicts if v.metric == "impulse_rel"] in (["PASS"], ["FAIL"])
+    # (the third harmonic alone adds 0.08 max|Fx| (1 - cos 0.3 pi) / (3 w) = 19 % of the theory's
+    # impulse at 1.2 Hz; measured impulse_rel 0.157 against the 0.15 threshold: FAIL)
+    (vi12,) = [v for v in fs12.verdicts if v.metric == "impulse_rel"]
+    assert vi12.verdict == "FAIL" and 0.15 < vi12.value < 0.25, vi12
     na = [v for v in fs12.verdicts if "theory" in v.pair and v.metric not in ("impulse_rel", "weight_rel")]
     assert na and all(v.verdict == "N/A" for v in na)
     assert any("near resonance" in v.detail for v in na)
@@ -142,7 +147,10 @@ def test_resolution_study_and_gci(tmp_path):
                               snapshots=False)) for dx in (0.02, 0.01, 0.005)]
     st = score.resolution_study(runs, thresholds())
     assert st["order"] == pytest.approx(2.0, abs=0.3)
-    assert st["verdict"] in ("PASS", "FAIL") and math.isfinite(st["gci_fine"])
+    # GCI of the finest pair, r = 2, p = 2: 1.25 |phi_2 - phi_1| / phi_1 / (2^2 - 1) with the peak's
+    # gain 1 + 0.2 (dx / 0.02)^2: 1.25 (0.05 - 0.0125) / 1.0125 / 3 = 0.0154; measured 0.0150
+    assert st["gci_fine"] == pytest.approx(1.25 * (0.05 - 0.0125) / 1.0125 / 3, rel=0.06)
+    assert st["verdict"] == "PASS" and st["gci_fine"] < thresholds()["convergence"]["gci_fine_max"]
     # The report shows it.
     res = report.build([tmp_path], tmp_path / "rep")
     md = (tmp_path / "rep" / "f1.0" / "report.md").read_text()

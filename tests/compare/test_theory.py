@@ -166,22 +166,52 @@ def test_ramped_damped_history_tends_to_the_damped_steady_amplitude(half_full):
     assert np.abs(late).max() == pytest.approx(th.force_amplitude(m, f, 0.015, 1.0, zeta)[0], rel=2e-3)
 
 
-def test_tank_motion_matches_the_shared_motion_formula():
-    motion = pytest.importorskip("mps.physics.motion")
+XTOL, VTOL, ATOL = 1.5e-17, 1e-16, 8e-16     # 4 ulps of A, A w, A w^2 (A = 15 mm, f = 1.2 Hz)
+FD_VTOL, FD_ATOL = 3e-10, 3e-9
+
+
+def _sway_closed_form(t, A, f, ramp):
+    """SPEC 2 written out here, vectorised: x = A r(t) sin(w t), r = (1 - cos(pi t / T_r)) / 2 for
+    t < T_r and 1 afterwards, and its derivatives by the product rule."""
+    w = 2 * math.pi * f
+    if ramp > 0:
+        a = math.pi / ramp
+        on = t < ramp
+        r = np.where(on, 0.5 * (1 - np.cos(a * t)), 1.0)
+        dr = np.where(on, 0.5 * a * np.sin(a * t), 0.0)
+        ddr = np.where(on, 0.5 * a * a * np.cos(a * t), 0.0)
+    else:
+        r, dr, ddr = np.ones_like(t), np.zeros_like(t), np.zeros_like(t)
+    s, c = np.sin(w * t), np.cos(w * t)
+    return A * r * s, A * (dr * s + r * w * c), A * (ddr * s + 2 * dr * w * c - r * w * w * s)
+
+
+def test_tank_motion_against_closed_form_and_finite_differences():
+    """compare.theory.tank_motion evaluates mps.physics.motion (one source since 0f52643), so it is
+    checked here against SPEC 2's closed form and against central differences of its own x and v."""
     t = np.linspace(0.0, 3.0, 97)
     for ramp in (0.0, 1.3):
-        x, v, _ = th.tank_motion(t, 0.015, 1.2, ramp)
-        for ti, xi, vi in zip(t, x, v):
-            assert xi == pytest.approx(motion.sway_displacement(ti, 0.015, 1.2, ramp), abs=1e-15)
-            assert vi == pytest.approx(motion.sway_velocity(ti, 0.015, 1.2, ramp), abs=1e-14)
-    # Acceleration by finite differences of the velocity.
+        x, v, a = th.tank_motion(t, 0.015, 1.2, ramp)
+        xc, vc, ac = _sway_closed_form(t, 0.015, 1.2, ramp)
+        # the same arithmetic in another order: measured 0 difference; bound 4 ulps of A, A w, A w^2
+        np.testing.assert_allclose(x, xc, rtol=0, atol=XTOL)
+        np.testing.assert_allclose(v, vc, rtol=0, atol=VTOL)
+        np.testing.assert_allclose(a, ac, rtol=0, atol=ATOL)
+    # Central differences of x and v, h = 1e-5 s: truncation h^2/6 A w^3 = 1.1e-10 m/s and
+    # h^2/6 A w^4 = 8e-10 m/s^2 (round-off eps A / h ~ 3e-13); measured max 1.2e-10 m/s, 1.0e-9 m/s^2.
     # (At t = T_r the acceleration of this ramp jumps by -A (pi/T_r)^2 / 2 sin(w T_r): avoid it.)
     t = np.linspace(0.1, 2.9, 50)
     t = t[np.abs(t - 1.3) > 1e-3]
-    _, _, a = th.tank_motion(t, 0.015, 1.2, 1.3)
-    _, vp, _ = th.tank_motion(t + 1e-6, 0.015, 1.2, 1.3)
-    _, vm, _ = th.tank_motion(t - 1e-6, 0.015, 1.2, 1.3)
-    np.testing.assert_allclose(a, (vp - vm) / 2e-6, atol=1e-6)
+    h = 1e-5
+    x0, v0, a0 = th.tank_motion(t, 0.015, 1.2, 1.3)
+    xp, vp, _ = th.tank_motion(t + h, 0.015, 1.2, 1.3)
+    xm, vm, _ = th.tank_motion(t - h, 0.015, 1.2, 1.3)
+    np.testing.assert_allclose(v0, (xp - xm) / (2 * h), rtol=0, atol=FD_VTOL)
+    np.testing.assert_allclose(a0, (vp - vm) / (2 * h), rtol=0, atol=FD_ATOL)
+    # the ramp starts from rest: x, v and a vanish at t = 0, and r = 1/2 at T_r / 2
+    x, v, a = th.tank_motion(np.array([0.0, 0.65]), 0.015, 1.2, 1.3)
+    assert x[0] == v[0] == a[0] == 0.0
+    assert x[1] == pytest.approx(0.5 * 0.015 * math.sin(2 * math.pi * 1.2 * 0.65), rel=1e-14)
 
 
 def test_cli_json(capsys):

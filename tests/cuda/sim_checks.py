@@ -195,6 +195,7 @@ def _one_case(case, overrides, full):
             "vel_vs_race_free": _rel(gvel, vel1),
             "pos_vs_cpu_m": float(np.max(np.abs(gpos - sc.pos))),
             "cpu_vs_race_free_m": float(np.max(np.abs(sc.pos - pos1))),
+            "pos_scale_m": float(np.max(np.abs(pre["pos"]))),
             "l0": prm.l0, "ppe_rtol": prm.ppe_rtol,
         }
         res["energy"] = {"cpu": cpu.kinetic_energy(sc), "gpu": gpu.kinetic_energy(sg),

@@ -15,6 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytestmark = pytest.mark.cuda
@@ -94,31 +95,51 @@ def test_density_surface_and_ppe_rhs_agree(reports, dim):
     assert ppe["rhs"] <= TIGHT and ppe["diag"] <= TIGHT and ppe["vals"] <= TIGHT, ppe
 
 
+def _position_bounds(c, simulator):
+    """(CUDA vs CPU, CPU vs race-free) bounds on the corrected positions [m].
+
+    Both backends evaluate eq. (4) from the same r*, u* and a pressure that agrees to dp/p: the
+    positions then differ by dp/p x the correction displacement plus the rounding of r* - dt s g,
+    a few ulps of the largest coordinate (4 eps max|r| = 2e-16 m here).  In the simulator the rows
+    have the CPU's order and only the PCG dot products are summed in another order: dp/p = 5.6e-16
+    measured (`python -m tests.cuda.sim_checks stages OUT` with NUMBA_ENABLE_CUDASIM=1), which moves
+    a particle by 1e-19 m, below one ulp: measured 0 m.  On a GPU (fused multiply-adds) dp/p is
+    bounded by the PCG tolerance ppe_rtol only: 1.5e-12 m here.  The CPU against the race-free
+    evaluation from the same pressure: rounding only.  The correction race (positions updated in
+    place, read by other iterations) moved them by ~1e-7 m; a NaN lost by max_displacement is
+    caught below."""
+    ulps = 4 * np.finfo(np.float64).eps * c["pos_scale_m"]
+    dp = 1e-15 if simulator else c["ppe_rtol"]
+    return dp * c["max_correction_displacement_m"] + ulps, ulps
+
+
 def test_one_full_step_agrees(reports):
     r = _get(reports, "stages")["2d"]
+    sim = reports["simulator"]
     st, c = r["stages"], r["correction"]
     s = st["solve_ppe"]
     assert s["res_gpu"] <= c["ppe_rtol"] and abs(s["iters_gpu"] - s["iters_cpu"]) <= 1, s
-    assert st["finish_pressure"]["p"] <= c["ppe_rtol"], st["finish_pressure"]  # max|dp| / max|p|
-    # positions: against a race-free evaluation of eq. (4) from the same inputs (exact semantics),
-    # with a bound matching the PPE tolerance: dp/p <= rtol moves a particle by <= rtol x correction
-    bound = c["ppe_rtol"] * c["max_correction_displacement_m"] + 1e-12 * c["l0"]
+    # max|dp| / max|p| (simulator: 5.6e-16 after the solve, 4.2e-16 after finish_pressure, measured as above)
+    ptol = TIGHT if sim else c["ppe_rtol"]
+    assert st["solve_ppe"]["p"] <= ptol and st["finish_pressure"]["p"] <= ptol, st["finish_pressure"]
+    bound, rounding = _position_bounds(c, sim)
     assert c["pos_vs_race_free_m"] <= bound, c
-    # against the CPU backend: its correction loop updates positions in place while other
-    # iterations read them (reported to the lead); allow that order-dependent part
-    assert c["pos_vs_cpu_m"] <= max(bound, 0.05 * c["max_correction_displacement_m"]), c
-    assert st["tank_force"]["force"] <= 1e-6 and st["tank_force"]["force_wall_pressure"] <= 1e-6, st["tank_force"]
+    assert c["pos_vs_cpu_m"] <= bound, c
+    assert c["cpu_vs_race_free_m"] <= rounding, c
+    # the force is linear in p and the kinetic energy moves by 2 dp/p x (correction / speed) at most:
+    # simulator 9.5e-16 / 7.3e-16 (BENCHMARKS.md, CUDA simulator table) and 4.6e-16 rel measured
+    ftol = TIGHT if sim else 2 * c["ppe_rtol"]
+    assert st["tank_force"]["force"] <= ftol and st["tank_force"]["force_wall_pressure"] <= ftol, st["tank_force"]
     e = r["energy"]
-    assert abs(e["gpu"] - e["cpu"]) <= 1e-6 * abs(e["cpu"]) and e["nsurf_gpu"] == e["nsurf_cpu"], e
+    assert abs(e["gpu"] - e["cpu"]) <= ftol * abs(e["cpu"]) and e["nsurf_gpu"] == e["nsurf_cpu"], e
 
 
 def test_divergence_is_detected_as_on_the_cpu(reports):
     d = _get(reports, "stages")["2d"]["divergence"]
     assert d["outside"]["cuda"] == d["outside"]["cpu"] is not None, d
-    # a NaN position: the CPU's max_displacement loses the NaN and does not rebuild (so it does not
-    # raise; reported to the lead); the CUDA backend maps it to +inf and raises the CPU's message
-    assert d["nan"]["cuda"] == "non-finite particle positions", d
-    assert d["nan"]["cpu"] in (None, d["nan"]["cuda"]), d
+    # a NaN position: both backends raise the same message (the CPU's max_displacement once lost
+    # the NaN and did not rebuild, fixed in 0d8cf19)
+    assert d["nan"]["cuda"] == d["nan"]["cpu"] == "non-finite particle positions", d
 
 
 # ---------------------------------------------------------------- runs
@@ -132,8 +153,18 @@ def test_short_runs_write_the_same_files(reports):
         assert gpu["csv_headers"] == cpu["csv_headers"], name
         assert gpu["summary_keys"] == cpu["summary_keys"], name
         assert gpu["backend_in_provenance"] == "cuda", name
-        tol = 1e-3 if name.endswith("float32") else 1e-6
-        assert v["force_rel"] <= tol, (name, v["force_rel"])
+        assert v["force_rel"] <= _force_tol(name, reports["simulator"]), (name, v["force_rel"])
+
+
+def _force_tol(name, simulator):
+    """max|dF| / max|F| after one step of run_case.  Simulator, measured with `python -m
+    tests.cuda.sim_checks runs OUT` (NUMBA_ENABLE_CUDASIM=1): 2.3e-16 (hydrostatic_cylinder,
+    float64), 1.8e-5 (dam_break, float32: float32 sums in another order, 150 eps).  On a GPU the
+    float64 force moves with the pressure by up to the PCG tolerance (1e-8); float32 keeps its
+    measured bound x3."""
+    if name.endswith("float32"):
+        return 5e-5
+    return TIGHT if simulator else 2e-8
 
 
 # ---------------------------------------------------------------- PTX (real GPU code, no device)
