@@ -92,7 +92,8 @@ def test_ogrid_2d():
 
 
 def test_write_msh_22_readable(tmp_path):
-    meshio = pytest.importorskip("meshio")
+    import meshio  # a hard dependency (pyproject): a broken install must fail, not skip
+
     m = mesh.castellated(R, L, 0.5, 0.02, 2)
     f = tmp_path / "tank.msh"
     mesh.write_msh(m, f)

@@ -6,6 +6,7 @@ then review the diff of tests/mps/golden_cylinder_2d_f1.2.csv before committing 
 """
 from __future__ import annotations
 
+import subprocess
 import sys
 from pathlib import Path
 
@@ -25,11 +26,25 @@ def simulate():
     return res.times, res.forces
 
 
+COMMAND = "python -m tests.mps.golden regenerate"
+
+
+def _commit() -> str:
+    """The commit the numbers were made at; '+dirty' when product code (not tests/) had changes."""
+    root = Path(__file__).resolve().parents[2]
+    git = ["git", "-C", str(root)]
+    head = subprocess.run(git + ["rev-parse", "--short=12", "HEAD"], capture_output=True, text=True).stdout.strip()
+    dirty = subprocess.run(git + ["status", "--porcelain", "--", ".", ":!tests"], capture_output=True,
+                           text=True).stdout.strip()
+    return (head or "unknown") + ("+dirty" if dirty else "")
+
+
 def regenerate():
     t, f = simulate()
     sel = slice(EVERY - 1, None, EVERY)
     data = np.column_stack([t[sel], f[sel]])
-    header = "t,Fx,Fy,Fz  (cylinder_sway_2d, dx 0.02 m, 1.2 Hz, impulsive start; made by `make golden`)"
+    header = (f"t,Fx,Fy,Fz  (cylinder_sway_2d, dx 0.02 m, 1.2 Hz, impulsive start)\n"
+              f"made at commit {_commit()} by `{COMMAND}` (= make golden)")
     np.savetxt(GOLDEN, data, delimiter=",", header=header, fmt="%.10g")
     print(f"wrote {GOLDEN} ({len(data)} rows)")
 

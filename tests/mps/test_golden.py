@@ -5,9 +5,12 @@ bit-identical for any thread count (reductions are summed in a fixed order; see
 test_runs_are_bit_identical_across_thread_counts), but another CPU or compiler may round
 differently, and an earlier version whose dot products depended on the thread count differed by
 up to ~400 N in single impact peaks after 1.5 s while the RMS differed by 0.6 %.  So: the first
-0.5 s are compared pointwise, the whole 2 s through the RMS of Fx and the mean of Fz.
+0.5 s are compared pointwise, the whole 2 s through the RMS of Fx (within 2 %, ~3x that 0.6 %) and
+the mean of Fz (1 %: the lattice water deficit before 2bb0ca1 was 4 % of the weight).  The header of
+the golden file names the commit and the command that made it.
 """
 import os
+import re
 import subprocess
 import sys
 
@@ -28,8 +31,15 @@ def test_golden_coarse_2d_1p2hz():
     np.testing.assert_allclose(f[early, 2], g[early, 3], rtol=0, atol=1e-6 * np.abs(g[early, 3]).max())
     late = t > 0.1
     rms, rms_g = f[late, 0].std(), g[late, 1].std()
-    assert abs(rms / rms_g - 1) < 0.05, (rms, rms_g)
+    assert abs(rms / rms_g - 1) < 0.02, (rms, rms_g)
     assert abs(f[late, 2].mean() / g[late, 3].mean() - 1) < 0.01
+
+
+def test_golden_header_names_commit_and_command():
+    head = [ln for ln in GOLDEN.read_text().splitlines() if ln.startswith("#")]
+    assert len(head) == 2 and head[0].startswith("# t,Fx,Fy,Fz"), head
+    assert re.fullmatch(r"# made at commit [0-9a-f]{12}(\+dirty)? by `python -m tests\.mps\.golden regenerate`.*",
+                        head[1]), head[1]
 
 
 def test_runs_are_bit_identical_across_thread_counts(tmp_path):

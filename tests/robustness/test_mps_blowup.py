@@ -119,13 +119,21 @@ def test_kinetic_energy_check_can_be_turned_off(tmp_path, monkeypatch):
     assert res.summary["status"] == "completed" and res.summary["steps"] == 21
 
 
-def test_power_bound_exceeds_the_measured_kinetic_energy_rise():
-    """The bound of the check, for the paper's tank at 1.2 Hz (M = 80.7 kg): about 1.93 kW.  The
-    fastest rise measured in the 1 cm 2D runs of BENCHMARKS.md is 0.41 J per 10 steps of 0.5 ms
-    (82 W), so the check has a margin of ~20 over real sloshing."""
-    from mps.run import power_bound
-    cfg = resolve_config("cylinder_sway_2d", [])
-    p = power_bound(cfg, 80.7)
-    w = 2 * np.pi * 1.2
-    assert p == pytest.approx(80.7 * (9.81 + 0.015 * w * w) * (np.sqrt(2 * 9.81 * 0.235) + 0.015 * w), rel=1e-12)
-    assert p > 20 * 82.0
+def test_power_bound_exceeds_the_measured_kinetic_energy_rise(tmp_path):
+    """The bound of the check against a real run, not against its own formula: 2D, l0 = 0.03 m,
+    1.2 Hz (resonant, the most violent case), impulsive start, 1.5 s.  The rise of kinetic energy
+    over each CHECK_EVERY steps (the check's own windows, diagnostics.csv) peaks at 20.3 W against
+    P_ref = 1957 W (1.0 %; measured with this test's command `mps run cylinder_sway_2d --dx 0.03
+    --freq 1.2 --t-end 1.5`); power_bound's docstring promises under 5 % on real sloshing."""
+    from mps.run import CHECK_EVERY, power_bound, run_case
+
+    cfg = resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.03}, "motion": {"frequency": 1.2},
+                                               "time": {"t_end": 1.5, "output_interval": 0.0}}])
+    res = run_case(cfg, tmp_path / "run", progress=False)
+    assert res.summary["status"] == "completed"
+    d = np.loadtxt(res.run_dir / "diagnostics.csv", delimiter=",", skiprows=1)
+    k = d[CHECK_EVERY - 1::CHECK_EVERY]
+    rate = np.diff(k[:, 4]) / np.diff(k[:, 0])
+    p = power_bound(cfg, res.summary["liquid_mass_kg"])
+    assert p == pytest.approx(1957.4, rel=1e-3)  # M = 81.2 kg of particles, 1.2 Hz, A = 15 mm
+    assert 0.002 * p < rate.max() < 0.05 * p, (rate.max(), p)
