@@ -4,6 +4,7 @@ Coarse 2D mesh (10 mm, 1,716 cells), short end times: about a minute in all on 2
 """
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from compare import theory as th
+from compare.metrics import start_impulse
 from foam_cases import config, openfoam, results, runner
 from mps.physics.motion import sway_displacement
 
@@ -73,7 +76,9 @@ def test_sway_run_writes_valid_outputs(sway):
         assert (out / name).is_file(), name
     assert config.load(out / "config.toml") == cfg
     prov = json.loads((out / "provenance.json").read_text())
-    assert prov["openfoam_version"].startswith("v") or prov["openfoam_version"] != "unknown"
+    # the version read independently off the solver's own banner ("Build  : OPENFOAM=1912 patch=200626")
+    build = re.search(r"^Build\s*:\s*OPENFOAM=(\d+) patch=(\d+)", (out / "case" / "log.interFoam").read_text(), re.M)
+    assert build and prov["openfoam_version"] == f"v{build[1]} (patch {build[2]})", prov["openfoam_version"]
     assert {"git_revision", "packages", "command_line", "host"} <= set(prov)
     assert (out / "forces.csv").read_text().splitlines()[0] == "t,x_tank,Fx,Fy,Fz"
     f = results.read_forces_csv(out / "forces.csv")
@@ -82,12 +87,19 @@ def test_sway_run_writes_valid_outputs(sway):
     assert len(f) == s["time_steps"]
     A, w = cfg.motion.amplitude, 2 * math.pi * cfg.motion.frequency
     assert f[:, 1] == pytest.approx(A * np.sin(w * f[:, 0]), rel=1e-8, abs=1e-12)  # csv: 9 digits
-    # the impulsive start: a large spike, then Fx of the order of the rigid-body force m A w^2 (~70 N)
-    assert f[0, 2] < -1000
+    # the impulsive start: the first step's spike carries the frozen-surface impulse of linear theory,
+    # measured -0.6 % over the first 0.05 cycle; then, over 0.2-0.6 s, max|Fx| follows linear theory:
+    # 62.88 N against 62.73 N (+0.2 %) (both measured with this fixture's run)
+    theo = th.cylinder_theory(cfg.tank.radius, cfg.tank.fill, n_modes=6)
+    imp = _impulse_rel(theo.modes, f, A, cfg.motion.frequency, cfg.tank.length)
+    assert abs(imp) < 0.02, imp
     later = f[f[:, 0] > 0.2]
-    assert 20 < np.max(np.abs(later[:, 2])) < 1000
-    # vertical force stays near the weight while the liquid sloshes
-    assert np.all(np.abs(later[:, 4] / -cfg.liquid_weight - 1) < 0.1)
+    ft, _ = th.force_history(theo.modes, later[:, 0], A, cfg.motion.frequency, length=cfg.tank.length)
+    peak = np.max(np.abs(later[:, 2])) / np.max(np.abs(ft)) - 1
+    assert abs(peak) < 0.01, peak
+    # vertical force: the mesh's liquid weight (the castellated circle holds 1.1 % less) to within the
+    # second-order sloshing part, measured max 1.7 %
+    assert np.all(np.abs(later[:, 4] / -s["liquid_weight_mesh_N"] - 1) < 0.04)
     # the mesh moved with the tank: points at the last write are displaced by x_tank(0.6)
     assert s["snapshots"]["count"] == 4
     assert s["cells"] * s["time_steps"] / s["wall_time_s"] == pytest.approx(s["cell_steps_per_second"])
@@ -133,18 +145,64 @@ def test_np2_path_and_ramped_start_match_serial(tmp_path_factory):
     assert np.max(np.abs(fb - a[:, 2])) < 0.02 * np.max(np.abs(a[:, 2])) + 0.5
 
 
+def _impulse_rel(modes, f, A, freq, length):
+    """Start impulse over the first 0.05 cycle (compare.metrics.start_impulse) against linear theory's:
+    the frozen-surface impulse -(m_L - sum m_n) A w L plus the integral of its force over the span."""
+    span = 0.05 / freq
+    ts = np.linspace(0.0, span, 2001)
+    ft, jump = th.force_history(modes, ts, A, freq, length=length)
+    return start_impulse(f[:, 0], f[:, 2], span) / (jump + np.trapezoid(ft, ts)) - 1
+
+
+def test_small_amplitude_sway_follows_linear_theory(tmp_path):
+    """Physics regression: 2D coarse (10 mm), 1.0 Hz, A = 1.5 mm (A / R = 0.6 %), impulsive start, 1 s.
+    Against undamped linear theory (compare.theory, 6 modes) the VOF force follows the start impulse
+    to -0.06 % and Fx over 0.05-1 s to 1.9 % (l2) / 2.9 % (max|dF| / max|F|), measured with this run.
+    Later the 0.6 % lower VOF sloshing frequency and its damping (BENCHMARKS.md, free decay) make the
+    beat of forced and free parts drift apart (l2 7 % over 1.5-2 s), so the window stops at 1 s."""
+    out = tmp_path / "run"
+    cfg = config.from_dict({"case": "cylinder_sway_2d", "motion": {"frequency": 1.0, "amplitude": 0.0015},
+                            "time": {"t_end": 1.0}, "foam": {"vtk": False}})
+    runner.run(cfg, out, argv=["pytest", "small"], log=lambda *_: None, smoke=False)
+    f = results.read_forces_csv(out / "forces.csv")
+    theo = th.cylinder_theory(cfg.tank.radius, cfg.tank.fill, n_modes=6)
+    imp = _impulse_rel(theo.modes, f, 0.0015, 1.0, cfg.tank.length)
+    assert abs(imp) < 0.003, imp
+    m = f[:, 0] > 0.05
+    ft, _ = th.force_history(theo.modes, f[m, 0], 0.0015, 1.0, length=cfg.tank.length)
+    l2 = np.linalg.norm(f[m, 2] - ft) / np.linalg.norm(ft)
+    worst = np.max(np.abs(f[m, 2] - ft)) / np.max(np.abs(ft))
+    assert l2 < 0.04 and worst < 0.06, (l2, worst)
+
+
 def test_smoke_test_guards_the_production_run(tmp_path):
-    """The body-fitted O-grid: either its smoke test passes and the run completes, or (Debian's v1912) the run
-    is refused with a clear message and no production run is started."""
+    """A smoke test that fails (here made to fail: foam.smoke_max_co = 1e-20 against the castellated
+    mesh's 3e-14) refuses the production run with a clear message, and no interFoam run is started."""
+    out = tmp_path / "guard"
+    toml = tmp_path / "strict.toml"
+    toml.write_text('case = "cylinder_sway_2d"\n[foam]\nsmoke_max_co = 1e-20\n')
+    r = subprocess.run([sys.executable, "-m", "foam_cases", "run", "--config", str(toml), "--t-end", "0.05",
+                        "--out", str(out), "--no-vtk"], capture_output=True, text=True, cwd=ROOT, timeout=240)
+    s = json.loads((out / "summary.json").read_text())
+    assert r.returncode == 1, r.stderr[-2000:]
+    assert "smoke test failed" in r.stderr and "refusing the production run" in r.stderr
+    assert s["status"] == "failed" and s["smoke_test"]["passed"] is False
+    assert 0 < s["smoke_test"]["max_courant"] and s["smoke_test"]["limit"] == 1e-20
+    assert not (out / "case" / "log.interFoam").exists()
+
+
+def test_ogrid_smoke_test_fails_on_v1912(tmp_path):
+    """The body-fitted O-grid does not keep the liquid at rest with Debian's v1912 (measured: max
+    Courant 6e6, then a floating-point exception in GAMG), so its run is refused."""
+    inst = openfoam.find()
+    version = subprocess.run(["dpkg-query", "-W", "-f", "${Version}", "openfoam"], capture_output=True, text=True)
+    if not version.stdout.startswith("1912") or not inst.interfoam.startswith("/usr/bin"):
+        pytest.skip(f"the O-grid result is measured with Debian's openfoam 1912 only (found {inst.interfoam})")
     out = tmp_path / "og"
     r = subprocess.run([sys.executable, "-m", "foam_cases", "run", "--case", "cylinder_sway_2d", "--mesh", "ogrid",
                         "--t-end", "0.05", "--out", str(out), "--no-vtk"],
                        capture_output=True, text=True, cwd=ROOT, timeout=240)
     s = json.loads((out / "summary.json").read_text())
-    if s["smoke_test"].get("passed"):
-        assert r.returncode == 0 and s["status"] == "completed"
-    else:
-        assert r.returncode == 1
-        assert "smoke test failed" in r.stderr and "refusing the production run" in r.stderr
-        assert s["status"] == "failed"
-        assert not (out / "case" / "log.interFoam").exists()
+    assert r.returncode == 1 and "smoke test failed" in r.stderr, r.stderr[-2000:]
+    assert s["smoke_test"]["passed"] is False and s["smoke_test"]["max_courant"] > 1.0, s["smoke_test"]
+    assert not (out / "case" / "log.interFoam").exists()

@@ -2,11 +2,13 @@
 
 The amplitude of Fx at the forcing frequency (least-squares fit of sin, cos and a constant over
 t >= 3.33 s, two periods after the ramp; free sloshing near 1.2 Hz excited by the start averages
-out of the fit) must be within 10 % of undamped linear theory for the same tank:
+out of the fit) must be within 1 % of undamped linear theory for the same tank:
 |F| = m_L w^2 A |1 + sum_n (m_n/m_L) w^2 / (w_n^2 - w^2)| = 15.04 N (compare.theory, P2 finite
 elements, six modes: rigid-body part 14.49 N plus the sloshing correction).  The phase must be
-that of the rigid-body load, F in phase with x (within 10 degrees).  Measured at this commit:
-14.995 N (-0.3 %; the particle lattice holds 0.4 % less water than the tank at l0 = 0.02 m).
+that of the rigid-body load, F in phase with x (within 0.5 degrees).  Measured (this test;
+BENCHMARKS.md "Slow sway against linear theory"): 14.995 N (-0.3 %; the particle lattice holds 0.4 %
+less water than the tank at l0 = 0.02 m), phase -0.15 deg.  The tolerances are ~3x those errors: the
+lattice water deficit of 2bb0ca1's parent (-4.2 %, 14.41 N) fails them.
 """
 import math
 
@@ -30,5 +32,5 @@ def test_slow_sway_matches_linear_theory():
     phase = math.degrees(math.atan2(c[1], c[0]))
     theory = float(sway_force_amplitude(cfg.tank.radius, cfg.tank.fill, cfg.tank.length, A, [f])[0])
     assert abs(theory - 15.04) < 0.05  # the value the docstring quotes
-    assert abs(amp / theory - 1) < 0.10, (amp, theory)
-    assert abs(phase) < 10.0, phase
+    assert abs(amp / theory - 1) < 0.01, (amp, theory, phase)
+    assert abs(phase) < 0.5, (amp, theory, phase)
