@@ -1,6 +1,7 @@
 # The Makefile holds no logic of its own: every target calls a command-line tool.
 #   make          laptop-sized demonstration, end to end
-#   make test     the test suite (does the set-up first)
+#   make test     the test suite (does the set-up first); under CI=true a missing OpenFOAM fails it
+#   make test-all the test suite with the slow tier (3D runs of seconds, every case's CUDA one-step run)
 #   make setup    .venv + package + OpenFOAM (apt-get)
 PY      := .venv/bin/python
 STAMP   := .venv/.setup-stamp

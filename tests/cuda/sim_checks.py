@@ -1,4 +1,4 @@
-"""CPU-vs-CUDA checks, run as a separate process: ``python -m tests.cuda.sim_checks {stages,runs,ptx} OUT.json``.
+"""CPU-vs-CUDA checks, run as a separate process: ``python -m tests.cuda.sim_checks {stages,stages3d,runs,ptx} OUT.json``.
 
 The pytest tests (test_cuda_backend.py) start this module with ``NUMBA_ENABLE_CUDASIM=1`` where no
 GPU is present (the simulator must be chosen before numba.cuda is imported, so it cannot share a
@@ -245,6 +245,12 @@ def stages():
     return {"2d": _one_case(*CASE_2D, full=True), "3d": _one_case(*CASE_3D, full=False)}
 
 
+def stages3d():
+    """The 3D case through the whole step (solve, finish, correct, force): minutes in the simulator,
+    so only in the slow tier (tests/cuda/test_cuda_slow.py)."""
+    return {"3d": _one_case(*CASE_3D, full=True)}
+
+
 # smallest valid size of each registered case (3D: a small tank, same builder)
 TINY = {
     "hydrostatic_cylinder": {"mps": {"dx": 0.047}},
@@ -349,7 +355,7 @@ def main(argv=None):
     if what == "runs":
         res = runs(all_cases="--all" in argv[2:])
     else:
-        res = {"stages": stages, "ptx": ptx}[what]()
+        res = {"stages": stages, "stages3d": stages3d, "ptx": ptx}[what]()
     res["simulator"] = os.environ.get("NUMBA_ENABLE_CUDASIM") == "1"
     Path(dest).write_text(json.dumps(res, indent=1, default=float))
 

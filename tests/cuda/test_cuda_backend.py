@@ -114,8 +114,11 @@ def _position_bounds(c, simulator):
 
 
 def test_one_full_step_agrees(reports):
-    r = _get(reports, "stages")["2d"]
-    sim = reports["simulator"]
+    check_full_step(_get(reports, "stages")["2d"], reports["simulator"])
+
+
+def check_full_step(r, sim):
+    """Solve, finish, correct and force of one step against the CPU (also the 3D slow check)."""
     st, c = r["stages"], r["correction"]
     s = st["solve_ppe"]
     assert s["res_gpu"] <= c["ppe_rtol"] and abs(s["iters_gpu"] - s["iters_cpu"]) <= 1, s
@@ -135,7 +138,10 @@ def test_one_full_step_agrees(reports):
 
 
 def test_divergence_is_detected_as_on_the_cpu(reports):
-    d = _get(reports, "stages")["2d"]["divergence"]
+    check_divergence(_get(reports, "stages")["2d"]["divergence"])
+
+
+def check_divergence(d):
     assert d["outside"]["cuda"] == d["outside"]["cpu"] is not None, d
     # a NaN position: both backends raise the same message (the CPU's max_displacement once lost
     # the NaN and did not rebuild, fixed in 0d8cf19)

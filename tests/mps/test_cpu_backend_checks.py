@@ -1,0 +1,55 @@
+"""The CPU backend on its own (no CUDA needed), through the Backend methods: the two bugs the CUDA
+comparison found (fixed in 0d8cf19) must fail here too, where numba-cuda is not installed.
+
+* The correction (eq. 4) reads every neighbour at its predicted position r*: against a race-free
+  evaluation from the same r*, u* and P (tests/cuda/sim_checks._race_free_correct, a Python loop
+  over the shared njit formulas) the positions agree to rounding, 4 ulps of the largest coordinate
+  (2e-16 m; measured 0 m).  Updated in place, as before 0d8cf19, they moved by ~1e-7 m at l0 = 30 mm.
+* A NaN position makes ensure_neighbours raise (max_displacement once lost the NaN: no rebuild, no
+  check, the run went on).
+"""
+import numpy as np
+import pytest
+
+from mps.backends.base import DivergenceError
+from mps.backends.cpu import CPUBackend
+from mps.run import build_particles, resolve_config
+from mps.step import advance, step_params
+from tests.cuda.sim_checks import _race_free_correct
+
+
+def _state():
+    cfg = resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.03}}])
+    prm, _ = step_params(cfg)
+    host, _ = build_particles(cfg)
+    b = CPUBackend("float64")
+    return cfg, prm, b, b.create(host, prm)
+
+
+def test_correction_reads_the_predicted_positions():
+    cfg, prm, b, st = _state()
+    seen = {}
+    real = b.correct
+
+    def correct(s):
+        seen.update(pos=s.pos.copy(), vel=s.vel.copy(), p=s.p.copy())
+        real(s)
+
+    b.correct = correct
+    advance(b, st, cfg, 0.0)
+    pos1, vel1 = _race_free_correct(seen["pos"], seen["vel"], seen["p"], st.ptype, st.ptr, st.idx, prm)
+    moved = np.max(np.abs(pos1 - seen["pos"]))
+    assert moved > 1e-5  # the correction does move the particles (1.5e-4 m)
+    ulps = 4 * np.finfo(np.float64).eps * np.max(np.abs(seen["pos"]))
+    assert np.max(np.abs(st.pos - pos1)) <= ulps, np.max(np.abs(st.pos - pos1))
+    # velocities: the same sums in another order (measured 1e-15 of the largest speed)
+    assert np.max(np.abs(st.vel - vel1)) <= 1e-13 * np.max(np.abs(vel1))
+
+
+@pytest.mark.parametrize("which", ["first", "last"])
+def test_nan_position_raises_in_ensure_neighbours(which):
+    _, _, b, st = _state()
+    fl = np.flatnonzero(st.ptype == 0)
+    st.pos[fl[0] if which == "first" else fl[-1], 0] = np.nan
+    with pytest.raises(DivergenceError, match="non-finite particle positions"):
+        b.ensure_neighbours(st)
