@@ -4,7 +4,8 @@ comparison found (fixed in 0d8cf19) must fail here too, where numba-cuda is not 
 * The correction (eq. 4) reads every neighbour at its predicted position r*: against a race-free
   evaluation from the same r*, u* and P (tests/cuda/sim_checks._race_free_correct, a Python loop
   over the shared njit formulas) the positions agree to rounding, 4 ulps of the largest coordinate
-  (2e-16 m; measured 0 m).  Updated in place, as before 0d8cf19, they moved by ~1e-7 m at l0 = 30 mm.
+  (2.8e-16 m; measured 0 m).  Updated in place, as before 0d8cf19 (re-introduced on a scratch edit),
+  they differ by 2.6e-6 m after one step at l0 = 30 mm.
 * A NaN position makes ensure_neighbours raise (max_displacement once lost the NaN: no rebuild, no
   check, the run went on).
 """
