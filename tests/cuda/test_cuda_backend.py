@@ -106,8 +106,8 @@ def _position_bounds(c, simulator):
     a particle by 1e-19 m, below one ulp: measured 0 m.  On a GPU (fused multiply-adds) dp/p is
     bounded by the PCG tolerance ppe_rtol only: 1.5e-12 m here.  The CPU against the race-free
     evaluation from the same pressure: rounding only.  The correction race (positions updated in
-    place, read by other iterations) moved them by 2.6e-6 m on the CPU (one step, scratch re-introduction); a NaN lost by max_displacement is
-    caught below."""
+    place, read by other iterations) moved them by 2.6e-6 m on the CPU (one step, re-introduced on
+    a scratch edit); a NaN lost by max_displacement is caught below."""
     ulps = 4 * np.finfo(np.float64).eps * c["pos_scale_m"]
     dp = 1e-15 if simulator else c["ppe_rtol"]
     return dp * c["max_correction_displacement_m"] + ulps, ulps
