@@ -58,5 +58,19 @@ def test_surface_fmag0_positive_and_points_out():
     for dim in (2, 3):
         f0 = surface_fmag0(dim, 0.01, 0.021)
         assert f0 > 0.1
-    lc = LatticeConstants.build(2, 0.01, 2.1, 3.1)
-    assert lc.lap_scale == pytest.approx(4 / (lc.n0_lap * lc.lam))
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_laplacian_scale_is_exact_on_a_quadratic_field(dim):
+    """Eq. (5) on the perfect lattice, phi = |r|^2 (lap phi = 2 dim everywhere): lap_scale times the
+    weighted sum of phi_j - phi_i over the lattice neighbours within re_lap, brute force here, must
+    give 2 dim (not lap_scale's own formula restated)."""
+    l0 = 0.01
+    lc = LatticeConstants.build(dim, l0, 2.1, 3.1)
+    k = 4
+    s = 0.0
+    for c in itertools.product(range(-k, k + 1), repeat=dim):
+        r = l0 * math.sqrt(sum(x * x for x in c))
+        if 0 < r < lc.re_lap:
+            s += (r * r - 0.0) * (lc.re_lap / (0.85 * r + 0.15 * lc.re_lap) - 1)
+    assert lc.lap_scale * s == pytest.approx(2 * dim, rel=1e-12)
