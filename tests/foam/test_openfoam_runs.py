@@ -5,6 +5,7 @@ Coarse 2D mesh (10 mm, 1,716 cells), short end times: about a minute in all on 2
 import json
 import math
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -195,8 +196,9 @@ def test_ogrid_smoke_test_fails_on_v1912(tmp_path):
     """The body-fitted O-grid does not keep the liquid at rest with Debian's v1912 (measured: max
     Courant 6e6, then a floating-point exception in GAMG), so its run is refused."""
     inst = openfoam.find()
-    version = subprocess.run(["dpkg-query", "-W", "-f", "${Version}", "openfoam"], capture_output=True, text=True)
-    if not version.stdout.startswith("1912") or not inst.interfoam.startswith("/usr/bin"):
+    version = (subprocess.run(["dpkg-query", "-W", "-f", "${Version}", "openfoam"], capture_output=True,
+                              text=True).stdout if shutil.which("dpkg-query") else "")
+    if not version.startswith("1912") or not inst.interfoam.startswith("/usr/bin"):
         pytest.skip(f"the O-grid result is measured with Debian's openfoam 1912 only (found {inst.interfoam})")
     out = tmp_path / "og"
     r = subprocess.run([sys.executable, "-m", "foam_cases", "run", "--case", "cylinder_sway_2d", "--mesh", "ogrid",
