@@ -89,7 +89,7 @@ def test_sway_run_writes_valid_outputs(sway):
     A, w = cfg.motion.amplitude, 2 * math.pi * cfg.motion.frequency
     assert f[:, 1] == pytest.approx(A * np.sin(w * f[:, 0]), rel=1e-8, abs=1e-12)  # csv: 9 digits
     # the impulsive start: the first step's spike carries the frozen-surface impulse of linear theory,
-    # measured -0.6 % over the first 0.05 cycle; then, over 0.2-0.6 s, max|Fx| follows linear theory:
+    # measured +0.5 % over the first 0.05 cycle; then, over 0.2-0.6 s, max|Fx| follows linear theory:
     # 62.88 N against 62.73 N (+0.2 %) (both measured with this fixture's run)
     theo = th.cylinder_theory(cfg.tank.radius, cfg.tank.fill, n_modes=6)
     imp = _impulse_rel(theo.modes, f, A, cfg.motion.frequency, cfg.tank.length)
