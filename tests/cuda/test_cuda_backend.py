@@ -165,7 +165,8 @@ def test_short_runs_write_the_same_files(reports):
 def _force_tol(name, simulator):
     """max|dF| / max|F| after one step of run_case.  Simulator, measured with `python -m
     tests.cuda.sim_checks runs OUT` (NUMBA_ENABLE_CUDASIM=1): 2.3e-16 (hydrostatic_cylinder,
-    float64), 1.8e-5 (dam_break, float32: float32 sums in another order, 150 eps).  On a GPU the
+    float64), 1.8e-5 (dam_break, float32: float32 sums in another order, 150 eps); with ``runs --all``
+    (every case, the slow tier) float64 2.3e-16 to 6.2e-16.  On a GPU the
     float64 force moves with the pressure by up to the PCG tolerance (1e-8); float32 keeps its
     measured bound x3."""
     if name.endswith("float32"):
