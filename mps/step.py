@@ -34,6 +34,7 @@ import numpy as np
 
 from .backends.base import StepParams
 from .config import Config
+from .backends.cpu_scheme_lab import GRADIENTS, SHIFTS
 from .physics import motion
 from .physics.lattice import LatticeConstants
 
@@ -50,7 +51,8 @@ def step_params(cfg: Config) -> tuple[StepParams, LatticeConstants]:
         alpha=m.alpha_surface, beta=m.beta_surface, delta=m.delta_surface, beta_wall=m.beta_wall, gamma=m.gamma, ppe_rtol=m.ppe_rtol,
         ppe_maxiter=m.ppe_maxiter, collision=m.collision, collision_dist=m.collision_distance * m.dx,
         restitution=m.collision_restitution, dummy_mode=DUMMY_MODES[m.dummy_pressure],
-        volume=m.dx ** m.dim,
+        volume=m.dx ** m.dim, gradient_mode=GRADIENTS[m.gradient], shift_mode=SHIFTS[m.shift],
+        shift_coef=m.shift_coef,
     )
     return prm, lc
 
@@ -89,6 +91,8 @@ def advance(backend, st, cfg: Config, t: float) -> StepInfo:
     iters, res = backend.solve_ppe(st)
     backend.finish_pressure(st, a)
     backend.correct(st)  # 8
+    if prm.shift_mode:
+        backend.shift(st)  # scheme lab (issue 11): particle shifting, off by default
     f, fw = backend.tank_force(st)  # 9
     return StepInfo(t=t1, x_tank=x, force=f, force_wall_pressure=fw, ppe_iters=iters, ppe_residual=res)
 

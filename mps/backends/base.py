@@ -49,6 +49,9 @@ class StepParams:
     restitution: float
     dummy_mode: int  # 0 hydrostatic, 1 parent, 2 zero
     volume: float  # particle volume l0^D [m^3, or m^2 per metre in 2D]
+    gradient_mode: int = 0  # scheme lab (issue 11): 0 eq. (4), 1 difference, 2 corrected (cpu_scheme_lab)
+    shift_mode: int = 0  # scheme lab: 0 none, 1 Fickian, 2 OPS
+    shift_coef: float = 0.0  # scheme lab: A of dr = -A l0^2 S_i
 
 
 @dataclass

@@ -5,6 +5,7 @@ import numba
 import numpy as np
 
 from . import cpu_kernels as K
+from . import cpu_scheme_lab as LAB
 from .base import Backend, DivergenceError, HostParticles, StepParams
 
 
@@ -122,8 +123,20 @@ class CPUBackend(Backend):
 
     def correct(self, st):
         p = st.prm
+        if p.gradient_mode:  # scheme lab (issue 11)
+            LAB.pressure_correct_lab(st.pos, st.vel, st.p, st.ptype, st.ptr, st.idx, p.re_n, p.n0, p.dim, p.rho, p.dt,
+                                     p.gradient_mode, 0.3, st.fwall, st.pos_tmp)
+            st.pos, st.pos_tmp = st.pos_tmp, st.pos
+            return
         K.pressure_correct(st.pos, st.vel, st.p, st.ptype, st.ptr, st.idx, p.re_n, p.d_over_n0, p.rho, p.dt, st.fwall,
                            st.pos_tmp)
+        st.pos, st.pos_tmp = st.pos_tmp, st.pos
+
+    def shift(self, st):
+        """Scheme lab (issue 11): particle shifting after the correction (mps.shift)."""
+        p = st.prm
+        LAB.shift_lab(st.pos, st.ptype, st.surf, st.ptr, st.idx, p.re_n, p.d_over_n0, p.l0, p.shift_coef, p.shift_mode,
+                      st.pos_tmp)
         st.pos, st.pos_tmp = st.pos_tmp, st.pos
 
     def tank_force(self, st):

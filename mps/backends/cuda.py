@@ -239,6 +239,9 @@ class CUDABackend(Backend):
 
     # -- state -------------------------------------------------------------------------
     def create(self, host: HostParticles, prm: StepParams) -> CUDAState:
+        if prm.gradient_mode or prm.shift_mode:
+            raise BackendError("mps.gradient / mps.shift (scheme lab, issue 11) run on the cpu backend only for now; "
+                               "use --backend cpu or mps.gradient = 'symmetric', mps.shift = 'none'")
         st = CUDAState(self, host, prm)
         self._init_constants(st)
         self.ensure_neighbours(st, force=True)

@@ -98,3 +98,39 @@ def hydrostatic_extrapolation(p_wall, rho, gx, gz, ax, dx, dz):
         return 0.0 * p_wall
     p = p_wall + rho * ((gx - ax) * dx + gz * dz)
     return p if p > 0.0 else 0.0 * p
+
+
+# ----------------------------------------------------------------------------- scheme lab (issue 11)
+# Prototype formulas of the accuracy search (docs/accuracy-search.md); options of [mps], off by
+# default.  Used by mps/backends/cpu_scheme_lab.py only (CPU prototype, not yet on CUDA).
+
+
+@njit(inline="always", cache=True)
+def gradient_coef_diff(pi, pj, r2, w):
+    """Scalar factor of the difference gradient: (P_j - P_i) W / r^2 ; multiply by (r_j - r_i) and by
+    D/n0 (plain) or by (1/n0) C_i (corrected).  Exact for a linear P on any full neighbourhood once
+    corrected; carries no 2 P_i S_i term (S_i = sum_j W r_ij / r^2), unlike eq. (4).
+    Khayyer & Gotoh 2011 JCP 230:3093 (GC); Duan et al. 2018 IJNME 115:1287."""
+    return (pj - pi) * w / r2
+
+
+@njit(inline="always", cache=True)
+def corrective_inverse_2d(mxx, mxz, mzz, dim, fallback_det):
+    """C_i = M_i^-1 with M_i = (1/n0) sum_j W r_ij (x) r_ij / r^2 (x-z block in 2D).
+
+    On the full lattice M_i = I / D, so C_i = D I and the corrected gradient equals eq. (4)'s
+    consistent part.  Where det(D M_i) < fallback_det (a particle with a one-sided or sparse
+    neighbourhood: surface, splash) C_i falls back to D I (the uncorrected D/n0 scaling).
+    Returns (cxx, cxz, czz)."""
+    det = mxx * mzz - mxz * mxz
+    if det * dim * dim < fallback_det:
+        return dim + 0.0 * mxx, 0.0 * mxx, dim + 0.0 * mxx
+    return mzz / det, -mxz / det, mxx / det
+
+
+@njit(inline="always", cache=True)
+def shift_cap(dx, dz, l0):
+    """Scale factor that caps a shifting displacement (dx, dz) at 0.05 l0 per step."""
+    m = (dx * dx + dz * dz) ** 0.5
+    cap = 0.05 * l0
+    return 1.0 + 0.0 * m if m <= cap else cap / m

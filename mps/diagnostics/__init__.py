@@ -1,0 +1,1 @@
+"""Diagnostics (energy ledger of the step, issue 11)."""

@@ -1,0 +1,146 @@
+"""Screening loop of issue 11: one free decay, its zeta / frequency and the per-stage energy ledger.
+
+    .venv/bin/python scripts/damping_lab.py wave --hl0 25 --amp 0.05 --t-end 4 [--set mps.KEY=VALUE ...]
+    .venv/bin/python scripts/damping_lab.py cyl --dx 0.02 [--set ...]
+    .venv/bin/python scripts/damping_lab.py rest --hl0 25 --t-end 5      (tank at rest: hydrostatic check)
+
+wave: rectangular tank L = 0.47 m, depth H = 0.235 m (the cylinder's analogue), l0 = H / hl0, started
+  from a flat surface with the linear first-mode velocity field (standing_wave case's formula);
+  free decay of the liquid's centroid x_c(t), zeta and f from compare.metrics.free_decay (from 0.25 T).
+cyl: the project's free decay (cylinder_sway_2d, 1.0 Hz, ramp 0.5 s, stop at 2.25 s, to --t-end),
+  zeta / f of Fx from t_s + T/2 (same window as `python -m compare free-decay`).
+rest: the wave tank without the initial velocity: Fz against the weight, max speed, KE at the end.
+
+Prints one JSON line (zeta, f error, ledger totals in J/m, wall time).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import time
+
+import numpy as np
+
+from compare import metrics
+from mps import config as C
+from mps.diagnostics.energy import EnergyLedger
+from mps.physics.motion import stop_instant
+from mps.run import Simulation, resolve_config
+from mps.step import advance
+
+H_WAVE, L_WAVE = 0.235, 0.47
+
+
+def wave_config(hl0, overrides, t_end):
+    l0 = H_WAVE / hl0
+    nz = hl0 + 7
+    d = {"tank": {"shape": "box", "width": L_WAVE, "height": nz * l0, "length": 0.94, "fill": hl0 / nz},
+         "motion": {"amplitude": 0.0}, "mps": {"dx": l0}, "time": {"t_end": t_end, "output_interval": 0.0},
+         "output": {"vtu": False, "progress": False}}
+    return resolve_config("box_sway", [d] + overrides)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("kind", choices=["wave", "cyl", "rest"])
+    ap.add_argument("--hl0", type=int, default=25)
+    ap.add_argument("--dx", type=float, default=0.02)
+    ap.add_argument("--amp", type=float, default=0.05, help="wave amplitude / H")
+    ap.add_argument("--t-end", type=float, default=None)
+    ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--every", type=int, default=2, help="steps between samples")
+    ap.add_argument("--no-ledger", action="store_true")
+    ap.add_argument("--trace", default="", help="write t, xc, KE, Fx, Fz to this .npz")
+    a = ap.parse_args(argv)
+    ov = [C.parse_override(s) for s in a.set]
+    if a.kind in ("wave", "rest"):
+        cfg = wave_config(a.hl0, ov, a.t_end or (4.0 if a.kind == "wave" else 5.0))
+    else:
+        d = {"motion": {"frequency": 1.0, "ramp_time": 0.5, "stop_time": 2.0}, "mps": {"dx": a.dx},
+             "time": {"t_end": a.t_end or 8.0, "output_interval": 0.0}, "output": {"vtu": False, "progress": False}}
+        cfg = resolve_config("cylinder_sway_2d", [d] + ov)
+    sim = Simulation(cfg, "cpu")
+    st, b = sim.state, sim.backend
+    f = st.fluid
+    g = cfg.fluid.g
+    info = {"kind": a.kind, "l0": cfg.mps.dx, "n_fluid": int(f.sum()), "set": a.set}
+    f_th = None
+    if a.kind == "wave":
+        L, h = L_WAVE, H_WAVE
+        k = math.pi / L
+        w = math.sqrt(g * k * math.tanh(k * h))
+        amp = a.amp * h
+        A = amp * w / (k * math.sinh(k * h))
+        zs = -cfg.tank.height / 2 + cfg.tank.fill * cfg.tank.height  # still surface
+        x, z = st.pos[f, 0], st.pos[f, 2]
+        zz = z - (zs - h)  # height above the floor
+        st.vel[f, 0] = A * k * np.cos(k * x) * np.cosh(k * zz)
+        st.vel[f, 2] = A * k * np.sin(k * x) * np.sinh(k * zz)
+        f_th = w / (2 * math.pi)
+        # viscous (free-slip) rate: amplitude ~ exp(-2 nu k^2 t): zeta = 2 nu k^2 / w
+        info.update(f_theory=f_th, zeta_bulk=2 * cfg.fluid.nu * k * k / w,
+                    E_wave=0.5 * cfg.fluid.rho * g * amp ** 2 * L / 2, KE0=b.kinetic_energy(st))
+    led = None if a.no_ledger else EnergyLedger(b, st)
+    dt = sim.prm.dt
+    n = int(round(cfg.time.t_end / dt))
+    T, XC, KE, FX, FZ, ITS = [], [], [], [], [], []
+    E0 = led.energy() if led else None
+    t = 0.0
+    w0 = time.time()
+    status = "completed"
+    try:
+        for s in range(n):
+            si = advance(b, st, cfg, t)
+            t = si.t
+            if s % a.every == 0:
+                T.append(t)
+                XC.append(float(st.pos[f, 0].mean()))
+                KE.append(b.kinetic_energy(st))
+                FX.append(si.force[0])
+                FZ.append(si.force[2])
+                ITS.append(si.ppe_iters)
+            if not np.isfinite(st.pos[f]).all():
+                raise RuntimeError("non-finite")
+    except Exception as e:  # a diverged run is a result too
+        status = f"stopped at t = {t:.3f} s: {e}"
+    info["wall_s"] = round(time.time() - w0, 1)
+    info["status"] = status
+    info["steps_per_s"] = round(len(T) * a.every / max(info["wall_s"], 1e-9), 1)
+    T, XC, KE, FX, FZ = map(np.asarray, (T, XC, KE, FX, FZ))
+    info["ppe_iters_mean"] = float(np.mean(ITS)) if ITS else None
+    if led:
+        info["ledger"] = {k: round(v, 6) for k, v in led.totals.items()}
+        info["dE_total"] = round(led.energy() - E0, 6)
+        info["projection_group"] = round(sum(led.totals[k] for k in ("grav", "move", "pgrad", "pcorr")), 6)
+    if a.trace:
+        np.savez(a.trace, t=T, xc=XC, ke=KE, fx=FX, fz=FZ)
+    try:
+        if a.kind == "wave":
+            r = metrics.free_decay(T, XC, 0.25 / f_th, f_th)
+            info.update(zeta=round(r.damping_ratio, 4), f=round(r.frequency, 4),
+                        f_err=round(r.frequency / f_th - 1, 4), early_err=(round(r.early / f_th - 1, 4) if r.early else None),
+                        amp_xc=r.amplitude, half_cycles=r.half_cycles)
+            # energy-envelope zeta: KE peaks per half period
+            info["KE_end_over_KE0"] = float(KE[-max(1, int(0.5 / f_th / dt / a.every)):].max() / info["KE0"])
+        elif a.kind == "cyl":
+            from compare.natural import theory_frequency
+            f1 = theory_frequency(cfg.tank.radius, cfg.tank.fill, g)
+            ts = stop_instant(cfg.motion.stop_time, cfg.motion.frequency, cfg.motion.ramp_time)
+            r = metrics.free_decay(T, FX * cfg.tank.length, ts + 0.5 / f1, f1)
+            info.update(zeta=round(r.damping_ratio, 4), f=round(r.frequency, 4), f_err=round(r.frequency / f1 - 1, 4),
+                        early_err=(round(r.early / f1 - 1, 4) if r.early else None), amp_N=round(r.amplitude, 1))
+        else:
+            wgt = sim.counts["fluid"] * cfg.fluid.rho * sim.prm.volume * g
+            last = T > T[-1] - 1.0
+            info.update(Fz_over_weight=float(-FZ[last].mean() / wgt), KE_end=float(KE[-1]),
+                        KE_max_last_s=float(KE[last].max()), xc_range=float(np.ptp(XC)))
+    except Exception as e:
+        info["estimate_error"] = str(e)
+    print(json.dumps(info, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
