@@ -62,6 +62,7 @@ class Initial:
     column_height: float = 0.0  # m, "column" only: height from the floor
     column_length: float = 0.0  # m, "column" 3D only: extent along y from y = -length/2 (0 = whole length)
     relax_iterations: int = 100  # -, initial packing of fluid next to curved walls (0 = raw lattice)
+    wave_amplitude: float = 0.0  # m, standing_wave only: amplitude a of the first-mode wave started at t = 0
     relax_step: float = 0.1  # -, shifting coefficient c of the packing, delta r = -c l0^2 grad n / n0
 
 
@@ -291,6 +292,8 @@ def validate(cfg: Config) -> None:
         _range(0 < ini.column_width <= t.width, "initial.column_width", ini.column_width, f"0 < w <= tank.width = {t.width:g} m")
         _range(0 < ini.column_height <= t.height, "initial.column_height", ini.column_height, f"0 < h <= tank.height = {t.height:g} m")
         _range(0 <= ini.column_length <= t.length, "initial.column_length", ini.column_length, f"0 <= l <= tank.length = {t.length:g} m")
+    _range(0.0 <= ini.wave_amplitude < 0.5 * cfg.fluid_depth, "initial.wave_amplitude", ini.wave_amplitude,
+           f"0 <= a < half the still depth = {0.5 * cfg.fluid_depth:g} m")
     _range(ini.relax_iterations >= 0, "initial.relax_iterations", ini.relax_iterations, ">= 0")
     _range(0.0 < ini.relax_step <= 0.5, "initial.relax_step", ini.relax_step, "0 < c <= 0.5")
     out = cfg.output

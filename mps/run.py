@@ -96,6 +96,8 @@ def build_particles(cfg: C.Config):
     vel = np.zeros_like(pos)
     v0 = initial_velocity(cfg)
     vel[nf:, 0] = v0
+    if lay.velocity is not None:
+        vel[:nf] = lay.velocity
     z_top = pos[:nf, 2].max() + 0.5 * cfg.mps.dx
     p = np.where(ptype != DUMMY, cfg.fluid.rho * cfg.fluid.g * np.maximum(z_top - pos[:, 2], 0.0), 0.0)
     host = HostParticles(pos=pos, vel=vel, p=p, n=np.zeros(len(pos)), ptype=ptype,

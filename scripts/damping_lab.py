@@ -25,7 +25,7 @@ import numpy as np
 
 from compare import metrics
 from mps import config as C
-from mps.diagnostics.energy import EnergyLedger
+from mps.diagnostics.energy import STAGES, EnergyLedger
 from mps.physics.motion import stop_instant
 from mps.run import Simulation, resolve_config
 from mps.step import advance
@@ -33,13 +33,15 @@ from mps.step import advance
 H_WAVE, L_WAVE = 0.235, 0.47
 
 
-def wave_config(hl0, overrides, t_end):
+def wave_config(hl0, amp, overrides, t_end, kind="wave"):
+    """The standing_wave case at H / l0 = hl0 (H = 0.235 m, L = 0.47 m), a = amp H (0 for 'rest')."""
     l0 = H_WAVE / hl0
     nz = hl0 + 7
-    d = {"tank": {"shape": "box", "width": L_WAVE, "height": nz * l0, "length": 0.94, "fill": hl0 / nz},
-         "motion": {"amplitude": 0.0}, "mps": {"dx": l0}, "time": {"t_end": t_end, "output_interval": 0.0},
+    d = {"tank": {"width": L_WAVE, "height": nz * l0, "fill": hl0 / nz},
+         "initial": {"wave_amplitude": amp * H_WAVE if kind == "wave" else 0.0},
+         "mps": {"dx": l0}, "time": {"t_end": t_end, "output_interval": 0.0},
          "output": {"vtu": False, "progress": False}}
-    return resolve_config("box_sway", [d] + overrides)
+    return resolve_config("standing_wave", [d] + overrides)
 
 
 def main(argv=None):
@@ -56,7 +58,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     ov = [C.parse_override(s) for s in a.set]
     if a.kind in ("wave", "rest"):
-        cfg = wave_config(a.hl0, ov, a.t_end or (4.0 if a.kind == "wave" else 5.0))
+        cfg = wave_config(a.hl0, a.amp, ov, a.t_end or (4.0 if a.kind == "wave" else 5.0), a.kind)
     else:
         d = {"motion": {"frequency": 1.0, "ramp_time": 0.5, "stop_time": 2.0}, "mps": {"dx": a.dx},
              "time": {"t_end": a.t_end or 8.0, "output_interval": 0.0}, "output": {"vtu": False, "progress": False}}
@@ -72,12 +74,7 @@ def main(argv=None):
         k = math.pi / L
         w = math.sqrt(g * k * math.tanh(k * h))
         amp = a.amp * h
-        A = amp * w / (k * math.sinh(k * h))
-        zs = -cfg.tank.height / 2 + cfg.tank.fill * cfg.tank.height  # still surface
-        x, z = st.pos[f, 0], st.pos[f, 2]
-        zz = z - (zs - h)  # height above the floor
-        st.vel[f, 0] = A * k * np.cos(k * x) * np.cosh(k * zz)
-        st.vel[f, 2] = A * k * np.sin(k * x) * np.sinh(k * zz)
+        # the initial velocity is the standing_wave case's (mps/cases/__init__.py)
         f_th = w / (2 * math.pi)
         # viscous (free-slip) rate: amplitude ~ exp(-2 nu k^2 t): zeta = 2 nu k^2 / w
         info.update(f_theory=f_th, zeta_bulk=2 * cfg.fluid.nu * k * k / w,
@@ -85,7 +82,7 @@ def main(argv=None):
     led = None if a.no_ledger else EnergyLedger(b, st)
     dt = sim.prm.dt
     n = int(round(cfg.time.t_end / dt))
-    T, XC, KE, FX, FZ, ITS = [], [], [], [], [], []
+    T, XC, KE, FX, FZ, ITS, LED, EN = [], [], [], [], [], [], [], []
     E0 = led.energy() if led else None
     t = 0.0
     w0 = time.time()
@@ -101,6 +98,9 @@ def main(argv=None):
                 FX.append(si.force[0])
                 FZ.append(si.force[2])
                 ITS.append(si.ppe_iters)
+                if led:
+                    LED.append([led.totals[k] for k in STAGES])
+                    EN.append(led.energy() - E0)
             if not np.isfinite(st.pos[f]).all():
                 raise RuntimeError("non-finite")
     except Exception as e:  # a diverged run is a result too
@@ -115,7 +115,8 @@ def main(argv=None):
         info["dE_total"] = round(led.energy() - E0, 6)
         info["projection_group"] = round(sum(led.totals[k] for k in ("grav", "move", "pgrad", "pcorr")), 6)
     if a.trace:
-        np.savez(a.trace, t=T, xc=XC, ke=KE, fx=FX, fz=FZ)
+        np.savez(a.trace, t=T, xc=XC, ke=KE, fx=FX, fz=FZ, ledger=np.asarray(LED), stages=np.asarray(STAGES),
+                 energy=np.asarray(EN))
     try:
         if a.kind == "wave":
             r = metrics.free_decay(T, XC, 0.25 / f_th, f_th)

@@ -132,3 +132,35 @@ def dam_break(cfg):
     1996; Martin & Moyce 1952): front position z/a against t sqrt(2g/a), data in data/.
     Run: mps run dam_break --t-end 1 --out runs/dam"""
     return _box(cfg)
+
+
+@register("standing_wave", {"tank": {"shape": "box", "width": 0.47, "height": 0.3008, "length": 0.94, "fill": 0.78125},
+                            "motion": {"amplitude": 0.0}, "initial": {"wave_amplitude": 0.01175},
+                            "mps": {"dim": 2, "dx": 0.0094}, "time": {"t_end": 4.0, "output_interval": 0.1}})
+def standing_wave(cfg):
+    """First-mode standing wave in a rectangular tank at rest (issue 11: the scheme without the
+    curved wall).  Width L (tank.width), still depth h = fill * height; defaults L = 0.47 m,
+    h = 0.235 m = 25 l0 (the half-full cylinder's analogue), a = 0.05 h.  The liquid starts with a
+    flat surface and the linear potential-flow velocity of eta = a sin(k x) sin(w t):
+        u = a w cosh(k (z + h)) cos(k x) / sinh(k h),  w = a w sinh(k (z + h)) sin(k x) / sinh(k h),
+    k = pi / L, z from the still surface.  Linear theory: w^2 = g k tanh(k h) (1.2342 Hz at the
+    defaults).  Viscous decay of the amplitude, exp(-zeta w t): free-slip walls (bulk only, Lamb)
+    zeta = 2 nu k^2 / w (1.2e-5 for water at the defaults); no-slip floor and side walls, 2D
+    Stokes layers (dissipation rho U^2 / 2 sqrt(nu w / 2) per unit wall area):
+        zeta_BL = sqrt(nu / (2 w)) [1 + k (L - 2 h) / sinh(2 k h)] / L   (5.4e-4 at the defaults).
+    H / l0 = 25, 50, 100: --dx 0.0094, 0.0047, 0.00235 (keep height = depth + 7 l0, fill to match).
+    Screening driver with the energy ledger: scripts/damping_lab.py.
+    Run: mps run standing_wave --t-end 4 --out runs/sw25"""
+    t, m = cfg.tank, cfg.mps
+    lay = _box(cfg)
+    h = t.fill * t.height
+    z_s = -t.height / 2 + h
+    k = np.pi / t.width
+    w = np.sqrt(cfg.fluid.g * k * np.tanh(k * h))
+    amp = cfg.initial.wave_amplitude * w / np.sinh(k * h)
+    x, zz = lay.fluid[:, 0], lay.fluid[:, 2] - (z_s - h)
+    vel = np.zeros_like(lay.fluid)
+    vel[:, 0] = amp * np.cosh(k * zz) * np.cos(k * x)
+    vel[:, 2] = amp * np.sinh(k * zz) * np.sin(k * x)
+    lay.velocity = vel
+    return lay

@@ -37,6 +37,7 @@ class Layout:
     area: np.ndarray
     parent: np.ndarray = None
     relax_stats: dict = None  # near-wall n/n0 before/after the initial packing (mps.cases.relax)
+    velocity: np.ndarray = None  # (Nf, 3) initial fluid velocity [m/s] (None = at rest; standing_wave)
 
     def __post_init__(self):
         if self.parent is None:
