@@ -1,0 +1,104 @@
+"""Scheme-lab options of issue 11 (mps.gradient, mps.shift; docs/accuracy-search.md) and the
+standing_wave case: the operators' exactness claims, the option validation, the case's energy."""
+import numpy as np
+import pytest
+
+from mps import config as C
+from mps.backends import cpu_kernels as K
+from mps.backends import cpu_scheme_lab as LAB
+from mps.physics.kernels import FLUID
+from mps.physics.lattice import LatticeConstants
+from mps.run import build_particles, resolve_config
+
+L0 = 0.01
+
+
+def _lattice(m, jitter, seed=1):
+    ax = np.arange(-m, m + 1) * L0
+    X, Z = np.meshgrid(ax, ax, indexing="ij")
+    pos = np.zeros((X.size, 3))
+    pos[:, 0], pos[:, 2] = X.ravel(), Z.ravel()
+    pos[:, [0, 2]] += jitter * L0 * np.random.default_rng(seed).uniform(-1, 1, (X.size, 2))
+    interior = np.all(np.abs(pos[:, [0, 2]]) <= (m - 4) * L0, axis=1)
+    return pos, interior
+
+
+def _grad_by_correction(pos, p, mode, lc):
+    """grad P recovered from the correction stage: u = 0 - dt/rho grad P with dt = rho = 1."""
+    ptr, idx = K.neighbour_list(pos, lc.re_n)
+    vel = np.zeros_like(pos)
+    ptype = np.full(len(pos), FLUID, np.int8)
+    LAB.pressure_correct_lab(pos, vel, p, ptype, ptr, idx, lc.re_n, lc.n0, 2, 1.0, 1.0, mode, 0.3,
+                             np.zeros_like(pos), np.zeros_like(pos))
+    return -vel
+
+
+def test_corrected_gradient_is_exact_for_a_linear_field_on_a_disordered_lattice():
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    pos, inner = _lattice(12, 0.2)
+    p = 1000.0 + 3.0e4 * pos[:, 0] - 9.81e3 * pos[:, 2]
+    g = _grad_by_correction(pos, p, 2, lc)[inner]
+    assert np.max(np.abs(g[:, 0] - 3.0e4)) < 1e-6 * 3.0e4
+    assert np.max(np.abs(g[:, 2] + 9.81e3)) < 1e-6 * 9.81e3
+    # the paper's (P_i + P_j) form on the same particles: off by the 2 P_i S_i term (large here,
+    # with P_i ~ 1000 Pa and 20 % disorder) -- what the corrected form removes
+    sym = np.empty_like(pos)
+    ptr, idx = K.neighbour_list(pos, lc.re_n)
+    K.gradient(pos, p, ptr, idx, lc.re_n, lc.d_over_n0, sym)
+    assert np.max(np.abs(sym[inner, 2] + 9.81e3)) > 100 * 1e-6 * 9.81e3
+
+
+def test_difference_gradient_is_exact_on_the_regular_lattice():
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    pos, inner = _lattice(12, 0.0)
+    p = 1000.0 + 3.0e4 * pos[:, 0] - 9.81e3 * pos[:, 2]
+    for mode in (1, 2):
+        g = _grad_by_correction(pos, p, mode, lc)[inner]
+        assert np.allclose(g[:, 0], 3.0e4, rtol=1e-9) and np.allclose(g[:, 2], -9.81e3, rtol=1e-9)
+
+
+def test_shift_leaves_the_regular_lattice_alone_and_evens_out_a_disordered_one():
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    ptype_of = lambda n: np.full(n, FLUID, np.int8)  # noqa: E731
+    pos, inner = _lattice(12, 0.0)
+    ptr, idx = K.neighbour_list(pos, lc.re_n)
+    out = np.empty_like(pos)
+    LAB.shift_lab(pos, ptype_of(len(pos)), np.zeros(len(pos), np.int8), ptr, idx, lc.re_n, lc.d_over_n0, L0, 0.1, 1, out)
+    assert np.max(np.abs(out[inner] - pos[inner])) < 1e-15
+    pos, inner = _lattice(12, 0.2)
+    n0 = np.empty(len(pos))
+    for _ in range(20):
+        ptr, idx = K.neighbour_list(pos, lc.re_n)
+        K.number_density(pos, ptr, idx, lc.re_n, n0)
+        if _ == 0:
+            spread0 = np.std(n0[inner])
+        LAB.shift_lab(pos, ptype_of(len(pos)), np.zeros(len(pos), np.int8), ptr, idx, lc.re_n, lc.d_over_n0, L0, 0.1, 1, out)
+        pos = out.copy()
+    assert np.std(n0[inner]) < 0.5 * spread0
+
+
+@pytest.mark.parametrize("key,value,msg", [
+    ("gradient", "minimum", "mps.gradient"), ("shift", "xsph", "mps.shift"),
+    ("shift_coef", 2.0, "mps.shift_coef"),
+])
+def test_bad_scheme_options_name_the_key(key, value, msg):
+    with pytest.raises(C.ConfigError, match=msg):
+        resolve_config("standing_wave", [{"mps": {key: value}}])
+
+
+def test_shift_needs_a_coefficient_and_lab_options_are_2d_only():
+    with pytest.raises(C.ConfigError, match="mps.shift_coef"):
+        resolve_config("standing_wave", [{"mps": {"shift": "ops"}}])
+    with pytest.raises(C.ConfigError, match="mps.gradient"):
+        resolve_config("hydrostatic_cylinder", [{"mps": {"dim": 3, "dx": 0.04, "gradient": "corrected"}}])
+
+
+def test_standing_wave_starts_with_the_linear_wave_energy():
+    """KE at t = 0 against rho g a^2 L / 4 of linear theory (measured 0.07 % low at H/l0 = 25,
+    the particle quadrature of the cosh/sinh field)."""
+    cfg = resolve_config("standing_wave", [])
+    host, lay = build_particles(cfg)
+    f = host.ptype == FLUID
+    ke = 0.5 * cfg.fluid.rho * cfg.mps.dx ** 2 * float(np.sum(host.vel[f] ** 2))
+    a = cfg.initial.wave_amplitude
+    assert ke == pytest.approx(cfg.fluid.rho * cfg.fluid.g * a * a * cfg.tank.width / 4, rel=3e-3)
