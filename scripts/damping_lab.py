@@ -82,7 +82,7 @@ def main(argv=None):
     led = None if a.no_ledger else EnergyLedger(b, st)
     dt = sim.prm.dt
     n = int(round(cfg.time.t_end / dt))
-    T, XC, KE, FX, FZ, ITS, LED, EN = [], [], [], [], [], [], [], []
+    T, XC, KE, FX, FZ, FW, FZW, ITS, LED, EN = [], [], [], [], [], [], [], [], [], []
     E0 = led.energy() if led else None
     t = 0.0
     w0 = time.time()
@@ -97,6 +97,8 @@ def main(argv=None):
                 KE.append(b.kinetic_energy(st))
                 FX.append(si.force[0])
                 FZ.append(si.force[2])
+                FW.append(si.force_wall_pressure[0])
+                FZW.append(si.force_wall_pressure[2])
                 ITS.append(si.ppe_iters)
                 if led:
                     LED.append([led.totals[k] for k in STAGES])
@@ -108,14 +110,14 @@ def main(argv=None):
     info["wall_s"] = round(time.time() - w0, 1)
     info["status"] = status
     info["steps_per_s"] = round(len(T) * a.every / max(info["wall_s"], 1e-9), 1)
-    T, XC, KE, FX, FZ = map(np.asarray, (T, XC, KE, FX, FZ))
+    T, XC, KE, FX, FZ, FW, FZW = map(np.asarray, (T, XC, KE, FX, FZ, FW, FZW))
     info["ppe_iters_mean"] = float(np.mean(ITS)) if ITS else None
     if led:
         info["ledger"] = {k: round(v, 6) for k, v in led.totals.items()}
         info["dE_total"] = round(led.energy() - E0, 6)
         info["projection_group"] = round(sum(led.totals[k] for k in ("grav", "move", "pgrad", "pcorr")), 6)
     if a.trace:
-        np.savez(a.trace, t=T, xc=XC, ke=KE, fx=FX, fz=FZ, ledger=np.asarray(LED), stages=np.asarray(STAGES),
+        np.savez(a.trace, t=T, xc=XC, ke=KE, fx=FX, fz=FZ, fx_wp=FW, fz_wp=FZW, ledger=np.asarray(LED), stages=np.asarray(STAGES),
                  energy=np.asarray(EN))
     try:
         if a.kind == "wave":
@@ -129,13 +131,22 @@ def main(argv=None):
             from compare.natural import theory_frequency
             f1 = theory_frequency(cfg.tank.radius, cfg.tank.fill, g)
             ts = stop_instant(cfg.motion.stop_time, cfg.motion.frequency, cfg.motion.ramp_time)
-            r = metrics.free_decay(T, FX * cfg.tank.length, ts + 0.5 / f1, f1)
-            info.update(zeta=round(r.damping_ratio, 4), f=round(r.frequency, 4), f_err=round(r.frequency / f1 - 1, 4),
-                        early_err=(round(r.early / f1 - 1, 4) if r.early else None), amp_N=round(r.amplitude, 1))
+            # the reaction force Fx is exact only for the antisymmetric eq. (4); the wall-pressure
+            # integral Fx_wp and the liquid's centroid x_c are independent of the gradient form
+            for name, y in (("fx", FX * cfg.tank.length), ("fxwp", FW * cfg.tank.length), ("xc", XC)):
+                try:
+                    r = metrics.free_decay(T, y, ts + 0.5 / f1, f1)
+                    info[name] = dict(zeta=round(r.damping_ratio, 4), f_err=round(r.frequency / f1 - 1, 4),
+                                      early_err=(round(r.early / f1 - 1, 4) if r.early else None), amp=r.amplitude)
+                except ValueError as e:
+                    info[name] = str(e)
+            info.update(zeta=info["xc"]["zeta"] if isinstance(info["xc"], dict) else None,
+                        f_err=info["xc"]["f_err"] if isinstance(info["xc"], dict) else None)
         else:
             wgt = sim.counts["fluid"] * cfg.fluid.rho * sim.prm.volume * g
             last = T > T[-1] - 1.0
-            info.update(Fz_over_weight=float(-FZ[last].mean() / wgt), KE_end=float(KE[-1]),
+            info.update(Fz_over_weight=float(-FZ[last].mean() / wgt), Fz_wp_over_weight=float(-FZW[last].mean() / wgt),
+                        zmax_fluid=float(st.pos[f, 2].max()), zmin_fluid=float(st.pos[f, 2].min()), KE_end=float(KE[-1]),
                         KE_max_last_s=float(KE[last].max()), xc_range=float(np.ptp(XC)))
     except Exception as e:
         info["estimate_error"] = str(e)
