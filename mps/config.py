@@ -88,7 +88,7 @@ class MPS:
     collision_restitution: float = 0.2  # -, coefficient of restitution of the collision model
     dtype: str = "float64"  # "float64" | "float32"
     skin: float = 0.3  # l0, extra neighbour-list radius (positions may move this much between lists)
-    gradient: str = "symmetric"  # "symmetric" (eq. 4, the paper) | "difference" | "corrected": scheme lab, issue 11
+    gradient: str = "symmetric"  # "symmetric" (eq. 4, the paper) | "difference" | "corrected" | "corrected_stab": scheme lab, issue 11
     shift: str = "none"  # "none" | "fickian" | "ops": particle shifting after the correction (scheme lab)
     shift_coef: float = 0.0  # -, A of the shift dr = -A l0^2 S_i per step (scheme lab)
     energy_jump: float = 1.0  # -, stop if the fluid's kinetic energy rises faster than this times
@@ -120,7 +120,7 @@ CHOICES = {
     ("mps", "dim"): (2, 3),
     ("mps", "dummy_pressure"): ("hydrostatic", "parent", "zero"),
     ("mps", "dtype"): ("float64", "float32"),
-    ("mps", "gradient"): ("symmetric", "difference", "corrected"),
+    ("mps", "gradient"): ("symmetric", "difference", "corrected", "corrected_stab"),
     ("mps", "shift"): ("none", "fickian", "ops"),
 }
 

@@ -6,7 +6,12 @@ Selected by [mps] options that are off by default (the paper's scheme is untouch
 * ``mps.gradient = "corrected"``: u = u* - dt/rho (1/n0) C_i sum_j (P_j - P_i) W r_ij / r^2,
   C_i = [(1/n0) sum_j W r_ij (x) r_ij / r^2]^-1 (Khayyer & Gotoh 2011; Duan et al. 2018), with the
   fallback of :func:`mps.physics.kernels.corrective_inverse_2d` at sparse neighbourhoods.
-  Neither is pairwise antisymmetric: the reaction force of mps.step is then approximate (the
+* ``mps.gradient = "corrected_stab"``: the corrected gradient plus the repulsive part of the
+  CMPS gradient (Khayyer & Gotoh 2008 CEJ 50:179), (D/n0) 2 (P_i - Phat_i) S_i with Phat_i the
+  minimum of P over i and its neighbours and S_i = sum_j W r_ij / r^2: the (P_i + P_j) form's
+  lattice-stabilising term 2 P_i S_i with the hydrostatic level (~rho g depth) taken out, so its
+  stiffness scales with rho g re instead of rho g depth.
+  None of the three is pairwise antisymmetric: the reaction force of mps.step is then approximate (the
   wall-pressure integral Fx_wp stays exact in form).
 * ``mps.shift = "fickian" | "ops"`` with ``mps.shift_coef`` = A: after the correction,
   dr_i = -A l0^2 S_i, S_i = (D/n0) sum_j W r_ij / r^2 (fluid, walls and dummies as neighbours), capped at
@@ -23,7 +28,7 @@ from numba import njit, prange
 
 from ..physics.kernels import FLUID, corrective_inverse_2d, gradient_coef_diff, shift_cap, weight
 
-GRADIENTS = {"symmetric": 0, "difference": 1, "corrected": 2}
+GRADIENTS = {"symmetric": 0, "difference": 1, "corrected": 2, "corrected_stab": 3}
 SHIFTS = {"none": 0, "fickian": 1, "ops": 2}
 
 
@@ -44,6 +49,9 @@ def pressure_correct_lab(pos, vel, p, ptype, ptr, idx, re_n, n0, dim, rho, dt, m
         mxx = 0.0
         mxz = 0.0
         mzz = 0.0
+        sx = 0.0
+        sz = 0.0
+        pmin = p[i]
         for k in range(ptr[i], ptr[i + 1]):
             j = idx[k]
             dx = pos[j, 0] - pos[i, 0]
@@ -61,10 +69,14 @@ def pressure_correct_lab(pos, vel, p, ptype, ptr, idx, re_n, n0, dim, rho, dt, m
             mxx += w * dx * dx / r2
             mxz += w * dx * dz / r2
             mzz += w * dz * dz / r2
-        if mode == 2:
+            sx += w * dx / r2
+            sz += w * dz / r2
+            if p[j] < pmin:
+                pmin = p[j]
+        if mode >= 2:
             cxx, cxz, czz = corrective_inverse_2d(mxx / n0, mxz / n0, mzz / n0, dim, fallback_det)
-            sx = (cxx * gx + cxz * gz) / n0
-            sz = (cxz * gx + czz * gz) / n0
+            stab = 2.0 * d_over_n0 * (p[i] - pmin) if mode == 3 else 0.0
+            sx, sz = (cxx * gx + cxz * gz) / n0 + stab * sx, (cxz * gx + czz * gz) / n0 + stab * sz
             fx = (cxx * wx + cxz * wz) / n0
             fz = (cxz * wx + czz * wz) / n0
         else:
