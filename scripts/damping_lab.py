@@ -54,6 +54,9 @@ def main(argv=None):
     ap.add_argument("--set", action="append", default=[])
     ap.add_argument("--every", type=int, default=2, help="steps between samples")
     ap.add_argument("--no-ledger", action="store_true")
+    ap.add_argument("--settle", type=float, default=0.0,
+                    help="wave/rest: first let the lattice settle at rest for this long [s], then start the wave "
+                         "(standing_wave velocity at the settled positions) and the ledger at t = 0")
     ap.add_argument("--trace", default="", help="write t, xc, KE, Fx, Fz to this .npz")
     a = ap.parse_args(argv)
     ov = [C.parse_override(s) for s in a.set]
@@ -79,6 +82,19 @@ def main(argv=None):
         # viscous (free-slip) rate: amplitude ~ exp(-2 nu k^2 t): zeta = 2 nu k^2 / w
         info.update(f_theory=f_th, zeta_bulk=2 * cfg.fluid.nu * k * k / w,
                     E_wave=0.5 * cfg.fluid.rho * g * amp ** 2 * L / 2, KE0=b.kinetic_energy(st))
+    if a.settle > 0 and a.kind in ("wave", "rest"):
+        from mps.cases import standing_wave_velocity
+        v_wave = st.vel[f].copy()
+        st.vel[f] = 0.0
+        ts_ = 0.0
+        for _ in range(int(round(a.settle / sim.prm.dt))):
+            ts_ = advance(b, st, cfg, ts_).t
+        info["settle"] = {"t": a.settle, "KE_end": b.kinetic_energy(st)}
+        if a.kind == "wave":
+            st.vel[f] = standing_wave_velocity(cfg, st.pos[f])
+            info["KE0"] = b.kinetic_energy(st)
+        else:
+            st.vel[f] = v_wave  # (zero: the rest case has no wave)
     led = None if a.no_ledger else EnergyLedger(b, st)
     dt = sim.prm.dt
     n = int(round(cfg.time.t_end / dt))

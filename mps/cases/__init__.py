@@ -151,16 +151,21 @@ def standing_wave(cfg):
     H / l0 = 25, 50, 100: --dx 0.0094, 0.0047, 0.00235 (keep height = depth + 7 l0, fill to match).
     Screening driver with the energy ledger: scripts/damping_lab.py.
     Run: mps run standing_wave --t-end 4 --out runs/sw25"""
-    t, m = cfg.tank, cfg.mps
     lay = _box(cfg)
+    lay.velocity = standing_wave_velocity(cfg, lay.fluid)
+    return lay
+
+
+def standing_wave_velocity(cfg, fluid_pos):
+    """(Nf, 3) linear first-mode velocity of the standing_wave case at fluid_pos (docstring above)."""
+    t = cfg.tank
     h = t.fill * t.height
     z_s = -t.height / 2 + h
     k = np.pi / t.width
     w = np.sqrt(cfg.fluid.g * k * np.tanh(k * h))
     amp = cfg.initial.wave_amplitude * w / np.sinh(k * h)
-    x, zz = lay.fluid[:, 0], lay.fluid[:, 2] - (z_s - h)
-    vel = np.zeros_like(lay.fluid)
+    x, zz = fluid_pos[:, 0], np.maximum(fluid_pos[:, 2] - (z_s - h), 0.0)
+    vel = np.zeros_like(fluid_pos)
     vel[:, 0] = amp * np.cosh(k * zz) * np.cos(k * x)
     vel[:, 2] = amp * np.sinh(k * zz) * np.sin(k * x)
-    lay.velocity = vel
-    return lay
+    return vel
