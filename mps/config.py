@@ -27,6 +27,7 @@ class Initial:
     column_height: float = 0.0  # m, "column" only: height from the floor
     column_length: float = 0.0  # m, "column" 3D only: extent along y from y = -length/2 (0 = whole length)
     relax_iterations: int = 100  # -, initial packing of fluid next to curved walls (0 = raw lattice)
+    wave_amplitude: float = 0.0  # m, standing_wave only: amplitude a of the first-mode wave started at t = 0
     relax_step: float = 0.1  # -, shifting coefficient c of the packing, delta r = -c l0^2 grad n / n0
 
 
@@ -52,6 +53,9 @@ class MPS:
     collision_restitution: float = 0.2  # -, coefficient of restitution of the collision model
     dtype: str = "float64"  # "float64" | "float32"
     skin: float = 0.3  # l0, extra neighbour-list radius (positions may move this much between lists)
+    gradient: str = "symmetric"  # "symmetric" (eq. 4, the paper) | "difference" | "corrected" | "corrected_stab": scheme lab, issue 11
+    shift: str = "none"  # "none" | "fickian" | "ops": particle shifting after the correction (scheme lab)
+    shift_coef: float = 0.0  # -, A of the shift dr = -A l0^2 S_i per step (scheme lab)
     energy_jump: float = 1.0  # -, stop if the fluid's kinetic energy rises faster than this times
     #                           P_ref = M (g + A omega^2) u_ref over 10 steps (0 = no check; see mps/run.py)
 
@@ -80,6 +84,8 @@ CHOICES = {
     ("mps", "dim"): (2, 3),
     ("mps", "dummy_pressure"): ("hydrostatic", "parent", "zero"),
     ("mps", "dtype"): ("float64", "float32"),
+    ("mps", "gradient"): ("symmetric", "difference", "corrected", "corrected_stab"),
+    ("mps", "shift"): ("none", "fickian", "ops"),
 }
 
 
@@ -168,12 +174,18 @@ def validate(cfg: Config) -> None:
     _range(0.0 < m2.collision_distance < 1.0, "mps.collision_distance", m2.collision_distance, "0 < d < 1 (l0)")
     _range(0.0 <= m2.collision_restitution <= 1.0, "mps.collision_restitution", m2.collision_restitution, "0 <= e <= 1")
     _range(0.0 <= m2.skin <= 1.0, "mps.skin", m2.skin, "0 <= skin <= 1 (l0)")
+    _range(0.0 <= m2.shift_coef <= 1.0, "mps.shift_coef", m2.shift_coef, "0 <= A <= 1")
+    _range(m2.shift == "none" or m2.shift_coef > 0.0, "mps.shift_coef", m2.shift_coef, "> 0 when mps.shift is not 'none'")
+    _range(m2.dim == 2 or (m2.gradient == "symmetric" and m2.shift == "none"), "mps.gradient", m2.gradient,
+           "'symmetric' with mps.dim = 3 (the scheme-lab gradient and shift options are 2D only for now)")
     _range(m2.energy_jump >= 0.0, "mps.energy_jump", m2.energy_jump, ">= 0 (0 = no kinetic-energy check)")
     if ini.kind == "column":
         _range(t.shape == "box", "initial.kind", ini.kind, "'column' needs tank.shape = 'box'")
         _range(0 < ini.column_width <= t.width, "initial.column_width", ini.column_width, f"0 < w <= tank.width = {t.width:g} m")
         _range(0 < ini.column_height <= t.height, "initial.column_height", ini.column_height, f"0 < h <= tank.height = {t.height:g} m")
         _range(0 <= ini.column_length <= t.length, "initial.column_length", ini.column_length, f"0 <= l <= tank.length = {t.length:g} m")
+    _range(0.0 <= ini.wave_amplitude < 0.5 * cfg.fluid_depth, "initial.wave_amplitude", ini.wave_amplitude,
+           f"0 <= a < half the still depth = {0.5 * cfg.fluid_depth:g} m")
     _range(ini.relax_iterations >= 0, "initial.relax_iterations", ini.relax_iterations, ">= 0")
     _range(0.0 < ini.relax_step <= 0.5, "initial.relax_step", ini.relax_step, "0 < c <= 0.5")
     out = cfg.output

@@ -45,6 +45,7 @@ import numpy as np
 
 from .backends.base import StepParams
 from .config import Config
+from .backends.bodies import GRADIENTS, SHIFTS
 from .physics import motion
 from .physics.lattice import LatticeConstants
 
@@ -61,7 +62,8 @@ def step_params(cfg: Config) -> tuple[StepParams, LatticeConstants]:
         alpha=m.alpha_surface, beta=m.beta_surface, delta=m.delta_surface, beta_wall=m.beta_wall, gamma=m.gamma, ppe_rtol=m.ppe_rtol,
         ppe_maxiter=m.ppe_maxiter, collision=m.collision, collision_dist=m.collision_distance * m.dx,
         restitution=m.collision_restitution, dummy_mode=DUMMY_MODES[m.dummy_pressure],
-        volume=m.dx ** m.dim,
+        volume=m.dx ** m.dim, gradient_mode=GRADIENTS[m.gradient], shift_mode=SHIFTS[m.shift],
+        shift_coef=m.shift_coef,
     )
     return prm, lc
 
@@ -100,8 +102,18 @@ def advance(backend, st, cfg: Config, t: float) -> StepInfo:
     iters, res = backend.solve_ppe(st)
     backend.finish_pressure(st, a)
     backend.correct(st)  # 8
+    if prm.shift_mode:
+        backend.shift(st)  # 8b particle shifting (mps.shift; off in the paper's scheme)
     f, fw = backend.tank_force(st)  # 9
+    if not reaction_force_exact(prm):
+        f = fw  # the reaction sum needs an antisymmetric gradient: report the wall-pressure integral
     return StepInfo(t=t1, x_tank=x, force=f, force_wall_pressure=fw, ppe_iters=iters, ppe_residual=res)
+
+
+def reaction_force_exact(prm: StepParams) -> bool:
+    """True when the reaction formula of the tank force is exact for the run's gradient (module
+    docstring): only for eq. (4)'s antisymmetric (P_i + P_j) form."""
+    return prm.gradient_mode == GRADIENTS["symmetric"]
 
 
 def initial_velocity(cfg: Config) -> float:

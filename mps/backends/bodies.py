@@ -31,24 +31,35 @@ from collections import namedtuple
 from numba import njit
 
 from ..physics.kernels import (
-    DUMMY, FLUID, WALL, collision_impulse, divergence_term, gradient_coef, hydrostatic_extrapolation,
-    is_surface, laplacian_coef, ppe_source, surface_term, wall_is_dry, weight,
+    DUMMY, FLUID, WALL, collision_impulse, corrective_inverse_2d, divergence_term, gradient_coef,
+    gradient_coef_diff, hydrostatic_extrapolation, is_surface, laplacian_coef, ppe_source, shift_cap,
+    surface_term, wall_is_dry, weight,
 )
 
-#: the run's constants, every stage reads them from here (float64, except the integer switches)
-Consts = namedtuple("Consts", (
-    "dt", "rho", "nu", "g", "re_n", "re_lap", "n0", "lap_scale", "d_over_n0", "fmag0",
-    "alpha", "beta", "delta", "beta_wall", "gamma", "coll_d2", "restitution",
-    "dummy_mode",  # int: 0 hydrostatic extrapolation, 1 the wall's value, 2 zero
-))
-N_FLOAT_CONSTS = len(Consts._fields) - 1
+#: scheme options (issue 11; docs/accuracy-search.md): the integer codes carried in Consts
+GRADIENTS = {"symmetric": 0, "difference": 1, "corrected": 2, "corrected_stab": 3}
+SHIFTS = {"none": 0, "fickian": 1, "ops": 2}
+#: det(D M_i) below which the corrective matrix falls back to D I (sparse / one-sided neighbourhoods)
+CORRECTION_FALLBACK_DET = 0.3
+
+_FLOATS = ("dt", "rho", "nu", "g", "re_n", "re_lap", "n0", "lap_scale", "d_over_n0", "fmag0",
+           "alpha", "beta", "delta", "beta_wall", "gamma", "coll_d2", "restitution",
+           "dim", "l0", "shift_coef", "fallback_det")
+_INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zero
+         "gradient",  # GRADIENTS
+         "shift")  # SHIFTS
+#: the run's constants, every stage reads them from here (float64, the integer switches int64)
+Consts = namedtuple("Consts", _FLOATS + _INTS)
+N_FLOAT_CONSTS = len(_FLOATS)
+N_INT_CONSTS = len(_INTS)
 
 
 def consts(prm) -> Consts:
     """The :class:`Consts` of a :class:`mps.backends.base.StepParams` (floats as Python floats = float64)."""
-    vals = {k: float(getattr(prm, k)) for k in Consts._fields if k not in ("coll_d2", "dummy_mode")}
+    vals = {k: float(getattr(prm, k)) for k in _FLOATS if k not in ("coll_d2", "fallback_det")}
     return Consts(coll_d2=float(prm.collision_dist) * float(prm.collision_dist),
-                  dummy_mode=int(prm.dummy_mode), **vals)
+                  fallback_det=CORRECTION_FALLBACK_DET, dummy_mode=int(prm.dummy_mode),
+                  gradient=int(prm.gradient_mode), shift=int(prm.shift_mode), **vals)
 
 
 body = njit(inline="always", cache=True)
@@ -325,6 +336,137 @@ def pressure_correct(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwall):
     fwall[i, 2] = wz
 
 
+@body
+def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwall):
+    """The correction of :func:`pressure_correct` with a difference gradient (``mps.gradient``; 2D,
+    x-z plane), for the accuracy search of issue 11 (docs/accuracy-search.md):
+
+    * ``difference`` (1): <grad P>_i = D/n0 sum_j (P_j - P_i) W r_ij / r^2;
+    * ``corrected`` (2): <grad P>_i = (1/n0) C_i sum_j (P_j - P_i) W r_ij / r^2 with the corrective
+      matrix C_i = [(1/n0) sum_j W r_ij (x) r_ij / r^2]^-1 (Khayyer & Gotoh 2011 JCP 230:3093;
+      Duan et al. 2018 IJNME 115:1287), D I where det(D M_i) < ``c.fallback_det``;
+    * ``corrected_stab`` (3): the corrected gradient plus the repulsive term
+      2 D/n0 (P_i - Phat_i) S_i, S_i = sum_j W r_ij / r^2, Phat_i = min(P_i, min_j P_j)
+      (the CMPS idea of Khayyer & Gotoh 2008, as a lattice-restoring term).
+
+    None of them is antisymmetric in (i, j): ``fwall`` (the wall part) is written for the
+    diagnostics, but the tank force of such a run is the wall-pressure integral (mps.step).
+    """
+    if ptype[i] != FLUID:
+        for a in range(3):
+            fwall[i, a] = 0.0
+            pos_out[i, a] = pos[i, a]
+        return
+    gx = 0.0
+    gz = 0.0
+    wx = 0.0
+    wz = 0.0
+    mxx = 0.0
+    mxz = 0.0
+    mzz = 0.0
+    sx = 0.0
+    sz = 0.0
+    pmin = p[i] + 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = idx[k]
+        dx = pos[j, 0] - pos[i, 0]
+        dz = pos[j, 2] - pos[i, 2]
+        r2 = dx * dx + dz * dz
+        w = weight(math.sqrt(r2), c.re_n)
+        if w == 0.0:
+            continue
+        g = gradient_coef_diff(p[i], p[j], r2, w)
+        gx += g * dx
+        gz += g * dz
+        if ptype[j] != FLUID:
+            wx += g * dx
+            wz += g * dz
+        mxx += w * dx * dx / r2
+        mxz += w * dx * dz / r2
+        mzz += w * dz * dz / r2
+        sx += w * dx / r2
+        sz += w * dz / r2
+        if p[j] < pmin:
+            pmin = p[j] + 0.0
+    n0 = c.n0
+    if c.gradient >= 2:
+        cxx, cxz, czz = corrective_inverse_2d(mxx / n0, mxz / n0, mzz / n0, c.dim, c.fallback_det)
+        stab = 2.0 * c.d_over_n0 * (p[i] - pmin) if c.gradient == 3 else 0.0
+        ax = (cxx * gx + cxz * gz) / n0 + stab * sx
+        az = (cxz * gx + czz * gz) / n0 + stab * sz
+        fx = (cxx * wx + cxz * wz) / n0
+        fz = (cxz * wx + czz * wz) / n0
+    else:
+        ax = c.d_over_n0 * gx
+        az = c.d_over_n0 * gz
+        fx = c.d_over_n0 * wx
+        fz = c.d_over_n0 * wz
+    s = c.dt / c.rho
+    vel[i, 0] -= s * ax
+    vel[i, 2] -= s * az
+    pos_out[i, 0] = pos[i, 0] - c.dt * s * ax
+    pos_out[i, 1] = pos[i, 1]
+    pos_out[i, 2] = pos[i, 2] - c.dt * s * az
+    fwall[i, 0] = fx
+    fwall[i, 1] = 0.0
+    fwall[i, 2] = fz
+
+
+@body
+def shift(i, pos, ptype, surf, ptr, idx, c, pos_out):
+    """Particle shifting after the correction (``mps.shift``; 2D, x-z plane), into ``pos_out``
+    (neighbours are read at the unshifted positions):
+
+    * ``fickian`` (1): dr_i = -A l0^2 D/n0 S_i, S_i = sum_j W r_ij / r^2 over every neighbour type
+      (Lind et al. 2012 JCP 231:1499, Fickian form with D = A l0^2 per step, A = ``mps.shift_coef``);
+    * ``ops`` (2): the same with the normal part removed, (I - n n) dr, for surface particles and
+      fluid particles with a surface neighbour, n = F / |F| of eq. (8) (Khayyer, Gotoh & Shimizu
+      2017 JCP 332:236).
+
+    Capped at 0.05 l0 per step (:func:`mps.physics.kernels.shift_cap`).  Velocities are not
+    re-interpolated (the shift is small per step)."""
+    pos_out[i, 0] = pos[i, 0]
+    pos_out[i, 1] = pos[i, 1]
+    pos_out[i, 2] = pos[i, 2]
+    if ptype[i] != FLUID:
+        return
+    sx = 0.0
+    sz = 0.0
+    fx = 0.0
+    fz = 0.0
+    near = surf[i] != 0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = idx[k]
+        dx = pos[j, 0] - pos[i, 0]
+        dz = pos[j, 2] - pos[i, 2]
+        r2 = dx * dx + dz * dz
+        if r2 == 0.0:
+            continue
+        r = math.sqrt(r2)
+        w = weight(r, c.re_n)
+        if w == 0.0:
+            continue
+        sx += w * dx / r2
+        sz += w * dz / r2
+        fx -= w * dx / r
+        fz -= w * dz / r
+        if surf[j] != 0 and ptype[j] == FLUID:
+            near = True
+    ddx = -c.shift_coef * c.l0 * c.l0 * c.d_over_n0 * sx
+    ddz = -c.shift_coef * c.l0 * c.l0 * c.d_over_n0 * sz
+    if c.shift == 2 and near:
+        fm = math.sqrt(fx * fx + fz * fz)
+        if fm > 0.0:
+            nx = fx / fm
+            nz = fz / fm
+            dn = ddx * nx + ddz * nz
+            ddx -= dn * nx
+            ddz -= dn * nz
+    cap = shift_cap(ddx, ddz, c.l0)
+    pos_out[i, 0] = pos[i, 0] + cap * ddx
+    pos_out[i, 2] = pos[i, 2] + cap * ddz
+
+
 # ----------------------------------------------------------------------------- operators (tests, packing)
 @body
 def gradient(i, pos, phi, ptr, idx, re, d_over_n0, out):
@@ -379,5 +521,6 @@ def divergence(i, pos, vel, ptr, idx, re, d_over_n0, out):
 
 #: the bodies a backend wraps in its loop (name -> function)
 STAGES = {f.__name__: f for f in (move_walls, move_fluid, predict, collide, number_density, surface_flag,
-                                   ppe_row, finish_surface, finish_dummy, pressure_correct)}
+                                   ppe_row, finish_surface, finish_dummy, pressure_correct,
+                                   pressure_correct_difference, shift)}
 OPERATORS = {f.__name__: f for f in (gradient, laplacian, divergence)}

@@ -117,7 +117,12 @@ class CPUBackend(Backend):
         K.finish_pressure(st.p, st.ptype, st.surf, st.parent, st.pos, st.c, float(a_tank))
 
     def correct(self, st):
-        K.pressure_correct(st.pos, st.vel, st.p, st.ptype, st.ptr, st.idx, st.c, st.pos_tmp, st.fwall)
+        correct = K.pressure_correct_difference if st.c.gradient else K.pressure_correct
+        correct(st.pos, st.vel, st.p, st.ptype, st.ptr, st.idx, st.c, st.pos_tmp, st.fwall)
+        st.pos, st.pos_tmp = st.pos_tmp, st.pos
+
+    def shift(self, st):
+        K.shift(st.pos, st.ptype, st.surf, st.ptr, st.idx, st.c, st.pos_tmp)
         st.pos, st.pos_tmp = st.pos_tmp, st.pos
 
     def tank_force(self, st):

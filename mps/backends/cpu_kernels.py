@@ -171,6 +171,18 @@ def pressure_correct(pos, vel, p, ptype, ptr, idx, c, pos_out, fwall):
         B.pressure_correct(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwall)
 
 
+@njit(parallel=True, cache=True)
+def pressure_correct_difference(pos, vel, p, ptype, ptr, idx, c, pos_out, fwall):
+    for i in prange(pos.shape[0]):
+        B.pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwall)
+
+
+@njit(parallel=True, cache=True)
+def shift(pos, ptype, surf, ptr, idx, c, pos_out):
+    for i in prange(pos.shape[0]):
+        B.shift(i, pos, ptype, surf, ptr, idx, c, pos_out)
+
+
 # ----------------------------------------------------------------------------- operators (tests, packing)
 
 

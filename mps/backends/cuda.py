@@ -434,8 +434,14 @@ class CUDABackend(Backend):
         st.version += 1
 
     def correct(self, st):
-        self._launch(self.K.pressure_correct, st.size)(st.d_pos, st.d_vel, st.d_p, st.d_ptype, st.d_ptr, st.d_idx,
-                                                       st.c, st.d_pos_tmp, st.d_fwall)
+        kernel = self.K.pressure_correct_difference if st.c.gradient else self.K.pressure_correct
+        self._launch(kernel, st.size)(st.d_pos, st.d_vel, st.d_p, st.d_ptype, st.d_ptr, st.d_idx, st.c, st.d_pos_tmp,
+                                      st.d_fwall)
+        st.d_pos, st.d_pos_tmp = st.d_pos_tmp, st.d_pos
+        st.version += 1
+
+    def shift(self, st):
+        self._launch(self.K.shift, st.size)(st.d_pos, st.d_ptype, st.d_surf, st.d_ptr, st.d_idx, st.c, st.d_pos_tmp)
         st.d_pos, st.d_pos_tmp = st.d_pos_tmp, st.d_pos
         st.version += 1
 

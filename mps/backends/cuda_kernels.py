@@ -57,6 +57,8 @@ b_ppe_row = _body(B.ppe_row)
 b_finish_surface = _body(B.finish_surface)
 b_finish_dummy = _body(B.finish_dummy)
 b_pressure_correct = _body(B.pressure_correct)
+b_pressure_correct_difference = _body(B.pressure_correct_difference)
+b_shift = _body(B.shift)
 
 # slots of the PCG scalar array (float64, on the device)
 RZ, RZ1, BNORM, RES, IT, DONE = range(6)  # RZ, RZ1: rz by iteration parity
@@ -414,6 +416,18 @@ def build(dtype_name: str, tpb: int) -> SimpleNamespace:
         if i < pos.shape[0]:
             b_pressure_correct(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwall)
 
+    @cuda.jit
+    def pressure_correct_difference(pos, vel, p, ptype, ptr, idx, c, pos_out, fwall):
+        i = cuda.grid(1)
+        if i < pos.shape[0]:
+            b_pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwall)
+
+    @cuda.jit
+    def shift(pos, ptype, surf, ptr, idx, c, pos_out):
+        i = cuda.grid(1)
+        if i < pos.shape[0]:
+            b_shift(i, pos, ptype, surf, ptr, idx, c, pos_out)
+
     # ------------------------------------------------------------------ PPE solver (device algorithm)
     @cuda.jit
     def pcg_start_x(p, diag, x):
@@ -592,7 +606,7 @@ def build(dtype_name: str, tpb: int) -> SimpleNamespace:
 
 def consts_type():
     """The Numba type of :class:`bodies.Consts` (float64 fields, the integer switches int64)."""
-    return types.NamedTuple((float64,) * B.N_FLOAT_CONSTS + (int64,), B.Consts)
+    return types.NamedTuple((float64,) * B.N_FLOAT_CONSTS + (int64,) * B.N_INT_CONSTS, B.Consts)
 
 
 def signatures(dtype_name: str) -> dict:
@@ -639,5 +653,7 @@ def signatures(dtype_name: str) -> dict:
         "finish_surface": (S, I8, I8),
         "finish_dummies": (S, I8, I32, V, C, float64),
         "pressure_correct": (V, V, S, I8, I32, I32, C, V, V),
+        "pressure_correct_difference": (V, V, S, I8, I32, I32, C, V, V),
+        "shift": (V, I8, I8, I32, I32, C, V),
         "force_partial": (I8, I8, V, V, V, S, S, V, V, P),
     }
