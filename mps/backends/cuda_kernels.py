@@ -40,6 +40,48 @@ SIMULATOR = bool(config.ENABLE_CUDASIM)
 _device = cuda.jit(device=True) if SIMULATOR else njit(inline="always")
 
 
+def _lock_simulator_shared_arrays():
+    """Work around a race of Numba's CUDA simulator (numba-cuda 0.2x, simulator/kernelapi.py):
+    ``FakeCUDAShared.array`` looks up and creates a block's shared array without a lock, so two
+    threads of a block can each get a private ``np.empty`` array instead of the shared one and
+    then read the other threads' entries as garbage.  Seen here under load as a garbage CSR
+    pointer out of the block scan (IndexError in fill_neighbours, about 1 run in 3 at load 6-11).
+    The same lookup, made under one lock; only ever installed under the simulator."""
+    import sys
+    import threading
+    import traceback
+
+    from numba.cuda.simulator import kernelapi
+
+    cls = kernelapi.FakeCUDAShared
+    if getattr(cls, "_mps_locked", False):
+        return
+    static_array = cls.array
+    lock = threading.Lock()
+
+    def array(self, shape, dtype, alignment=None):
+        if shape == 0 or alignment is not None:  # dynamic shared memory / errors: the original path
+            return static_array(self, shape, dtype, alignment)
+        if isinstance(dtype, types.Type):
+            dtype = numpy_support.as_dtype(dtype)
+        caller = traceback.extract_stack(sys._getframe())[-2][0:2]  # the kernel's source line
+        with lock:
+            res = self._allocations.get(caller)
+            if res is None:
+                res = np.empty(shape, dtype)
+                self._allocations[caller] = res
+        return res
+
+    cls.array = array
+    cls._mps_locked = True
+
+
+if SIMULATOR:
+    from numba.np import numpy_support
+
+    _lock_simulator_shared_arrays()
+
+
 def _body(f):
     """A body of :mod:`bodies` as a device function: the njit function itself on the real target,
     its Python source as a simulator device function under the simulator."""
