@@ -50,8 +50,8 @@ class StepParams:
     dummy_mode: int  # 0 hydrostatic, 1 parent, 2 zero
     volume: float  # particle volume l0^D [m^3, or m^2 per metre in 2D]
     gradient_mode: int = 0  # mps.gradient: bodies.GRADIENTS (0 = eq. (4), the paper)
-    shift_mode: int = 0  # scheme lab: 0 none, 1 Fickian, 2 OPS
-    shift_coef: float = 0.0  # scheme lab: A of dr = -A l0^2 S_i
+    shift_mode: int = 0  # mps.shift: bodies.SHIFTS (0 = none, the paper)
+    shift_coef: float = 0.0  # mps.shift_coef: A of dr = -A l0^2 S_i
 
 
 @dataclass
@@ -101,6 +101,7 @@ class Backend:
     def solve_ppe(self, st) -> tuple[int, float]: ...
     def finish_pressure(self, st, a_tank): ...
     def correct(self, st): ...
+    def shift(self, st): ...  # particle shifting, run by mps.step only when mps.shift != "none"
     def tank_force(self, st) -> tuple[np.ndarray, np.ndarray]: ...
 
     # diagnostics (what the run loop reads every output step; host scalars) -------------

@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from .base import Backend, BackendError, DivergenceError, HostParticles, StepParams
+from .bodies import consts
 
 
 def _first_line(e: BaseException) -> str:
@@ -245,8 +246,6 @@ class CUDABackend(Backend):
         return st
 
     def _init_constants(self, st):
-        from .bodies import consts
-
         st.c = consts(st.prm)  # the stages' constants (float64: see bodies' precision policy)
 
     def _unpermute(self, st, a: np.ndarray) -> np.ndarray:

@@ -12,7 +12,7 @@ ledger follows whatever scheme ``mps.step.advance`` runs.  Per step and stage it
     pspur   the part of pgrad done by the spurious 2 P_i S_i term of the (P_i + P_j) gradient,
             S_i = D/n0 sum_j W r_ij / r^2 (the gradient of a unit field); u_mid = (u* + u) / 2
     pcorr   dPE of the position correction r = r* + dt (u - u*)
-    shift   dKE + dPE of an optional shifting stage (scheme lab), if the backend has one
+    shift   dKE + dPE of the shifting stage (mps.shift; zero when it is off)
 
 (energies per metre in 2D, J/m; PE = sum m g z).  grav + move + pgrad + pcorr is the "projection"
 group: gravity and the hydrostatic pressure each move ~M g^2 dt^2 per step and cancel there, so only
@@ -104,13 +104,11 @@ class EnergyLedger:
             led._book("pspur", led.m * float(np.sum(umid * du_spur)))
             led._book("pcorr", led.pe() - p0)
 
-        b.predict, b.collide, b.move_fluid, b.correct = predict, collide, move_fluid, correct
-        if hasattr(b, "shift"):
-            orig_shift = b.shift
+        orig_shift = b.shift
 
-            def shift(st_):
-                e0 = led.energy()
-                orig_shift(st_)
-                led._book("shift", led.energy() - e0)
+        def shift(st_):
+            e0 = led.energy()
+            orig_shift(st_)
+            led._book("shift", led.energy() - e0)
 
-            b.shift = shift
+        b.predict, b.collide, b.move_fluid, b.correct, b.shift = predict, collide, move_fluid, correct, shift
