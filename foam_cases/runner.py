@@ -56,9 +56,6 @@ def provenance(argv: list[str], foam_version: str) -> dict:
     return prov
 
 
-_write_json = write_json  # atomic: temporary file, then rename
-
-
 def smoke_test(cfg: Config, mesh: meshmod.Mesh, mesh_case: Path, dest: Path, record: dict | None = None) -> dict:
     """0.5 s at rest on the static mesh: the max Courant number must stay below smoke_max_co.
 
@@ -143,7 +140,7 @@ def _run(cfg: Config, out: Path, *, smoke: bool | None, argv: list[str], timeout
         casemod.make_mesh(case_dir, mesh)
         version = openfoam.version_from_log(case_dir / "log.gmshToFoam")
         summary["openfoam_version"] = version
-        _write_json(out / "provenance.json", provenance(argv, version))
+        write_json(out / "provenance.json", provenance(argv, version))
 
         if smoke is None:
             smoke = cfg.foam.smoke_test
@@ -366,7 +363,7 @@ def _resume(out: Path, *, argv: list[str] | None = None, timeout: float | None =
         + (f"; incomplete time folders moved aside: {', '.join(moved)}" if moved else "")
         + f" (log {case_dir / ('log.' + logname)})")
     summary["status"] = "running"
-    _write_json(out / "summary.json", summary)
+    write_json(out / "summary.json", summary)
     stop = openfoam.StopRequest()
     try:
         stop.__enter__()
@@ -394,7 +391,7 @@ def _record_resume(out: Path, entry: dict) -> None:
     except (OSError, ValueError):
         prov = {}
     prov.setdefault("resumes", []).append({k: entry[k] for k in ("from_time_s", "command_line", "started_utc")})
-    _write_json(path, prov)
+    write_json(path, prov)
 
 
 def _speed(st: dict, wall: float, cells: int, t_end: float) -> dict:
@@ -429,7 +426,7 @@ def _finish(cfg: Config, out: Path, case_dir: Path, scale: float, summary: dict,
     summary["total_wall_time_s"] = time.perf_counter() - t_wall0
     summary["forces_note"] = ("F = force of the fluid on the tank wall (forces function object: p and viscous "
                               "stress, both phases; the air's share is included and negligible), inertial axes, N")
-    _write_json(out / "summary.json", summary)
+    write_json(out / "summary.json", summary)
 
 
 def _vtk(case_dir: Path, out: Path) -> dict:

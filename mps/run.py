@@ -142,9 +142,6 @@ class _StopRequest:
         return False
 
 
-_write_json = write_json  # atomic: temporary file, then rename (sloshcase.rundir)
-
-
 # ----------------------------------------------------------------------------- simulation
 
 
@@ -226,7 +223,7 @@ class Simulation:
         guards = default_guards(self)
         self._open(writers, run_dir, resume)
         if run_dir is not None:
-            _write_json(run_dir / "summary.json", summary)
+            write_json(run_dir / "summary.json", summary)
         wall0 = time.perf_counter()
         step0 = self.step_no
         status, message = "completed", ""
@@ -255,7 +252,7 @@ class Simulation:
                     w.close()
         self._summary_end(summary, status, message, time.perf_counter() - wall0, self.step_no - step0, iters, resume)
         if run_dir is not None:
-            _write_json(run_dir / "summary.json", summary)
+            write_json(run_dir / "summary.json", summary)
         res = RunResult(run_dir, summary, np.asarray(history.times), np.asarray(history.forces).reshape(-1, 3))
         if status == "interrupted":
             raise KeyboardInterrupt(message)
@@ -311,14 +308,14 @@ class Simulation:
         """config.toml and provenance.json before the first step; a resume adds to provenance's 'resumes'."""
         if resume is None:
             (run_dir / "config.toml").write_text(C.to_toml(self.cfg.to_dict()))
-            _write_json(run_dir / "provenance.json", provenance(self.backend.describe(), argv))
+            write_json(run_dir / "provenance.json", provenance(self.backend.describe(), argv))
             return
         prov_path = run_dir / "provenance.json"
         prov = json.loads(prov_path.read_text()) if prov_path.exists() else {}
         prov.setdefault("resumes", []).append(
             {"command_line": argv if argv is not None else sys.argv, "checkpoint": resume.path.name,
              "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), **self.backend.describe()})
-        _write_json(prov_path, prov)
+        write_json(prov_path, prov)
 
     def _open(self, writers: list, run_dir: Path | None, resume) -> None:
         """Open every writer; if one cannot, close those opened (a file that cannot be resumed is a RunError)."""
