@@ -53,9 +53,12 @@ class MPS:
     collision_restitution: float = 0.2  # -, coefficient of restitution of the collision model
     dtype: str = "float64"  # "float64" | "float32"
     skin: float = 0.3  # l0, extra neighbour-list radius (positions may move this much between lists)
+    scheme: str = "custom"  # "custom" (the keys below decide) | a named option set of SCHEMES, e.g. "paper"
     gradient: str = "symmetric"  # "symmetric" (eq. 4, the paper) | "difference" | "corrected" | "corrected_stab": scheme lab, issue 11
     shift: str = "none"  # "none" | "fickian" | "ops": particle shifting after the correction (scheme lab)
     shift_coef: float = 0.0  # -, A of the shift dr = -A l0^2 S_i per step (scheme lab)
+    wall_slip: str = "no_slip"  # "no_slip" (wall particles carry the wall velocity in the viscous term, the paper)
+    #                             | "free_slip": the viscous Laplacian leaves wall and dummy neighbours out (no shear stress)
     energy_jump: float = 1.0  # -, stop if the fluid's kinetic energy rises faster than this times
     #                           P_ref = M (g + A omega^2) u_ref over 10 steps (0 = no check; see mps/run.py)
 
@@ -86,6 +89,22 @@ CHOICES = {
     ("mps", "dtype"): ("float64", "float32"),
     ("mps", "gradient"): ("symmetric", "difference", "corrected", "corrected_stab"),
     ("mps", "shift"): ("none", "fickian", "ops"),
+    ("mps", "wall_slip"): ("no_slip", "free_slip"),
+}
+
+#: Named option sets of ``mps.scheme`` (issue 11).  A named scheme fills in the keys it names that
+#: the case and the user leave unset, and refuses a run that sets one of them otherwise (use
+#: ``scheme = "custom"`` to combine options freely).  The numbers of each are in BENCHMARKS.md and
+#: docs/accuracy-search.md.
+SCHEMES = {
+    # Tian & Wan 2019 exactly: eq. (4) (P_i + P_j) gradient, no shifting, no collision model
+    "paper": {"gradient": "symmetric", "shift": "none", "shift_coef": 0.0, "collision": False},
+    # the project's defaults: the paper plus the Lee et al. 2011 collision model (without it the
+    # paper's scheme collapses at rest within 0.2 s on these lattices)
+    "paper_collision": {"gradient": "symmetric", "shift": "none", "shift_coef": 0.0, "collision": True},
+    # issue 11's best measured set (2D): corrected gradient with the CMPS repulsion taken from the
+    # neighbourhood minimum, OPS shifting A = 0.02, collisions on
+    "corrected_ops": {"gradient": "corrected_stab", "shift": "ops", "shift_coef": 0.02, "collision": True},
 }
 
 
@@ -138,6 +157,9 @@ def from_dict(d: dict) -> Config:
     case = d.get("case", "custom")
     if not isinstance(case, str):
         raise ConfigError(f"case = {case!r}: expected a string")
+    scheme = (d.get("mps") or {}).get("scheme", "custom") if isinstance(d.get("mps"), dict) else "custom"
+    if isinstance(scheme, str) and scheme in SCHEMES:
+        d = {**d, "mps": {**SCHEMES[scheme], **d["mps"]}}
     built = {}
     for name, cls in SECTIONS.items():
         built[name] = build_section(name, cls, d.get(name, {}))
@@ -153,6 +175,7 @@ def validate(cfg: Config) -> None:
     """Range checks. Raises ConfigError naming the first offending key."""
     validate_shared(cfg)  # [tank], [motion], [fluid], [time]: the ranges both solvers share
     check_choices(cfg, CHOICES)
+    _check_scheme(cfg.mps)
     t, tm, m2, ini = cfg.tank, cfg.time, cfg.mps, cfg.initial
     size = 2 * t.radius if t.shape == "cylinder" else min(t.width, t.height)
     _range(m2.dx > 0, "mps.dx", m2.dx, "> 0 m")
@@ -200,6 +223,18 @@ def validate(cfg: Config) -> None:
     _range(cfg.dt <= limit, "mps.dt", cfg.dt,
            f"<= {limit:.3g} s = courant_max * l0 / u_ref (u_ref = sqrt(2 g h) + A omega = {cfg.velocity_scale:.3g} m/s)")
     _range(cfg.dt <= tm.t_end, "mps.dt", cfg.dt, f"<= time.t_end = {tm.t_end:g} s")
+
+
+def _check_scheme(m) -> None:
+    if m.scheme == "custom":
+        return
+    if m.scheme not in SCHEMES:
+        raise ConfigError(f"mps.scheme = {m.scheme!r}: allowed 'custom', " + ", ".join(repr(k) for k in SCHEMES))
+    for key, want in SCHEMES[m.scheme].items():
+        got = getattr(m, key)
+        if got != want:
+            raise ConfigError(f"mps.{key} = {got!r} contradicts mps.scheme = {m.scheme!r} (which sets {want!r}); "
+                              f"use mps.scheme = 'custom' to combine options")
 
 
 def _check_probe(cfg: Config, p: list) -> None:

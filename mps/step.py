@@ -63,7 +63,7 @@ def step_params(cfg: Config) -> tuple[StepParams, LatticeConstants]:
         ppe_maxiter=m.ppe_maxiter, collision=m.collision, collision_dist=m.collision_distance * m.dx,
         restitution=m.collision_restitution, dummy_mode=DUMMY_MODES[m.dummy_pressure],
         volume=m.dx ** m.dim, gradient_mode=GRADIENTS[m.gradient], shift_mode=SHIFTS[m.shift],
-        shift_coef=m.shift_coef,
+        shift_coef=m.shift_coef, free_slip=int(m.wall_slip == "free_slip"),
     )
     return prm, lc
 

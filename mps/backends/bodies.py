@@ -47,7 +47,8 @@ _FLOATS = ("dt", "rho", "nu", "g", "re_n", "re_lap", "n0", "lap_scale", "d_over_
            "dim", "l0", "shift_coef", "fallback_det")
 _INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zero
          "gradient",  # GRADIENTS
-         "shift")  # SHIFTS
+         "shift",  # SHIFTS
+         "free_slip")  # 1: wall and dummy neighbours left out of the viscous Laplacian (mps.wall_slip)
 #: the run's constants, every stage reads them from here (float64, the integer switches int64)
 Consts = namedtuple("Consts", _FLOATS + _INTS)
 N_FLOAT_CONSTS = len(_FLOATS)
@@ -59,7 +60,8 @@ def consts(prm) -> Consts:
     vals = {k: float(getattr(prm, k)) for k in _FLOATS if k not in ("coll_d2", "fallback_det")}
     return Consts(coll_d2=float(prm.collision_dist) * float(prm.collision_dist),
                   fallback_det=CORRECTION_FALLBACK_DET, dummy_mode=int(prm.dummy_mode),
-                  gradient=int(prm.gradient_mode), shift=int(prm.shift_mode), **vals)
+                  gradient=int(prm.gradient_mode), shift=int(prm.shift_mode),
+                  free_slip=int(prm.free_slip), **vals)
 
 
 body = njit(inline="always", cache=True)
@@ -93,6 +95,10 @@ def predict(i, pos, vel, ptype, ptr, idx, c, gx, gy, gz, vel_out, fvisc):
 
     ``fvisc[i]`` gets the viscous force per unit mass that the walls exert on fluid particle i
     (its reaction, times the particle mass, is the viscous part of the tank force).
+
+    With ``c.free_slip`` the wall and dummy neighbours are left out of the viscous Laplacian: the
+    wall exerts no shear stress (a zero normal derivative of u at the wall, to the order of the
+    truncated sum); impermeability is still the pressure's.  ``fvisc`` is then zero.
     """
     if ptype[i] != FLUID:
         for a in range(3):
@@ -107,6 +113,8 @@ def predict(i, pos, vel, ptype, ptr, idx, c, gx, gy, gz, vel_out, fvisc):
     wz = 0.0
     for k in range(ptr[i], ptr[i + 1]):
         j = idx[k]
+        if c.free_slip and ptype[j] != FLUID:
+            continue
         dx = pos[j, 0] - pos[i, 0]
         dy = pos[j, 1] - pos[i, 1]
         dz = pos[j, 2] - pos[i, 2]

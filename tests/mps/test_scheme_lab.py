@@ -111,3 +111,47 @@ def test_standing_wave_starts_with_the_linear_wave_energy():
     ke = 0.5 * cfg.fluid.rho * cfg.mps.dx ** 2 * float(np.sum(host.vel[f] ** 2))
     a = cfg.initial.wave_amplitude
     assert ke == pytest.approx(cfg.fluid.rho * cfg.fluid.g * a * a * cfg.tank.width / 4, rel=3e-3)
+
+
+@pytest.mark.parametrize("free_slip", [0, 1])
+def test_free_slip_wall_keeps_a_uniform_stream_along_it(free_slip):
+    """A uniform stream u = (U, 0) over a resting wall (three wall rows under the fluid): with
+    mps.wall_slip = "free_slip" the viscous term leaves the walls out, so the stream is an exact
+    solution (u* = u + dt g for every fluid particle, no force on the wall); with no slip the rows
+    next to the wall are slowed by nu <lap u>, and fvisc (the wall's part) is what slows them."""
+    from mps.physics.kernels import WALL
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    pos, _ = _lattice(8, 0.0)
+    ptype = np.where(pos[:, 2] < -5.5 * L0, WALL, FLUID).astype(np.int8)
+    vel = np.zeros_like(pos)
+    vel[ptype == FLUID, 0] = 0.3
+    z = {k: 0.0 for k in B.Consts._fields}
+    z.update(dt=1e-3, nu=1e-3, re_n=lc.re_n, re_lap=lc.re_lap, n0=lc.n0, lap_scale=lc.lap_scale,
+             d_over_n0=lc.d_over_n0, dim=2.0, l0=L0, fallback_det=B.CORRECTION_FALLBACK_DET, free_slip=free_slip)
+    ptr, idx = K.neighbour_list(pos, lc.re_lap)
+    out, fvisc = np.empty_like(pos), np.empty_like(pos)
+    K.predict(pos, vel, ptype, ptr, idx, B.Consts(**z), 0.0, 0.0, -9.81, out, fvisc)
+    f = ptype == FLUID
+    near = f & (pos[:, 2] < -2.5 * L0)  # fluid rows within re_lap = 3.1 l0 of the top wall row
+    if free_slip:
+        assert np.array_equal(out[f, 0], vel[f, 0])
+        assert np.allclose(out[f, 2], -9.81e-3, rtol=0, atol=1e-15)
+        assert np.all(fvisc[f] == 0.0)
+    else:
+        assert np.all(out[near, 0] < 0.3 - 1e-6)  # slowed by the resting wall (measured 0.297-0.299)
+        assert np.allclose(out[f, 0] - vel[f, 0], 1e-3 * fvisc[f, 0], rtol=1e-9, atol=1e-15)
+
+
+def test_named_schemes_fill_their_keys_and_refuse_contradictions():
+    c = resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "corrected_ops"}}])
+    assert (c.mps.gradient, c.mps.shift, c.mps.shift_coef, c.mps.collision) == ("corrected_stab", "ops", 0.02, True)
+    p = resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "paper"}}])
+    assert (p.mps.gradient, p.mps.shift, p.mps.collision) == ("symmetric", "none", False)
+    d = resolve_config("cylinder_sway_2d", [])  # the defaults are the paper_collision set, keyed one by one
+    assert d.mps.scheme == "custom"
+    assert all(getattr(d.mps, k) == v for k, v in C.SCHEMES["paper_collision"].items())
+    assert C.from_dict(c.to_dict()) == c  # a run folder's config.toml reads back unchanged
+    with pytest.raises(C.ConfigError, match="mps.collision = True contradicts mps.scheme = 'paper'"):
+        resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "paper", "collision": True}}])
+    with pytest.raises(C.ConfigError, match="mps.scheme = 'best': allowed 'custom', 'paper'"):
+        resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "best"}}])
