@@ -56,7 +56,8 @@ class MPS:
     scheme: str = "custom"  # "custom" (the keys below decide) | a named option set of SCHEMES, e.g. "paper"
     gradient: str = "symmetric"  # "symmetric" (eq. 4, the paper) | "difference" | "corrected" | "corrected_stab": scheme lab, issue 11
     shift: str = "none"  # "none" | "fickian" | "ops": particle shifting after the correction (scheme lab)
-    shift_coef: float = 0.0  # -, A of the shift dr = -A l0^2 S_i per step (scheme lab)
+    shift_coef: float = 0.0  # -, A of the shift dr = -A l0^2 S_i per step (scheme lab); "velocity": dr = -A l0 |u| dt S_i
+    shift_scale: str = "constant"  # "constant" (A l0^2 every step) | "velocity" (A l0 |u| dt: no shift where still)
     wall_slip: str = "no_slip"  # "no_slip" (wall particles carry the wall velocity in the viscous term, the paper)
     #                             | "free_slip": the viscous Laplacian leaves wall and dummy neighbours out (no shear stress)
     energy_jump: float = 1.0  # -, stop if the fluid's kinetic energy rises faster than this times
@@ -87,9 +88,10 @@ CHOICES = {
     ("mps", "dim"): (2, 3),
     ("mps", "dummy_pressure"): ("hydrostatic", "parent", "zero"),
     ("mps", "dtype"): ("float64", "float32"),
-    ("mps", "gradient"): ("symmetric", "difference", "corrected", "corrected_stab"),
+    ("mps", "gradient"): ("symmetric", "difference", "corrected", "corrected_stab", "corrected_pair"),
     ("mps", "shift"): ("none", "fickian", "ops"),
     ("mps", "wall_slip"): ("no_slip", "free_slip"),
+    ("mps", "shift_scale"): ("constant", "velocity"),
 }
 
 #: Named option sets of ``mps.scheme`` (issue 11).  A named scheme fills in the keys it names that
@@ -197,7 +199,10 @@ def validate(cfg: Config) -> None:
     _range(0.0 < m2.collision_distance < 1.0, "mps.collision_distance", m2.collision_distance, "0 < d < 1 (l0)")
     _range(0.0 <= m2.collision_restitution <= 1.0, "mps.collision_restitution", m2.collision_restitution, "0 <= e <= 1")
     _range(0.0 <= m2.skin <= 1.0, "mps.skin", m2.skin, "0 <= skin <= 1 (l0)")
-    _range(0.0 <= m2.shift_coef <= 1.0, "mps.shift_coef", m2.shift_coef, "0 <= A <= 1")
+    if m2.shift_scale == "velocity":
+        _range(0.0 <= m2.shift_coef <= 10.0, "mps.shift_coef", m2.shift_coef, "0 <= A <= 10 with mps.shift_scale = 'velocity'")
+    else:
+        _range(0.0 <= m2.shift_coef <= 1.0, "mps.shift_coef", m2.shift_coef, "0 <= A <= 1")
     _range(m2.shift == "none" or m2.shift_coef > 0.0, "mps.shift_coef", m2.shift_coef, "> 0 when mps.shift is not 'none'")
     _range(m2.dim == 2 or (m2.gradient == "symmetric" and m2.shift == "none"), "mps.gradient", m2.gradient,
            "'symmetric' with mps.dim = 3 (the scheme-lab gradient and shift options are 2D only for now)")

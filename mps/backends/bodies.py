@@ -37,7 +37,7 @@ from ..physics.kernels import (
 )
 
 #: scheme options (issue 11; docs/accuracy-search.md): the integer codes carried in Consts
-GRADIENTS = {"symmetric": 0, "difference": 1, "corrected": 2, "corrected_stab": 3}
+GRADIENTS = {"symmetric": 0, "difference": 1, "corrected": 2, "corrected_stab": 3, "corrected_pair": 4}
 SHIFTS = {"none": 0, "fickian": 1, "ops": 2}
 #: det(D M_i) below which the corrective matrix falls back to D I (sparse / one-sided neighbourhoods)
 CORRECTION_FALLBACK_DET = 0.3
@@ -48,7 +48,8 @@ _FLOATS = ("dt", "rho", "nu", "g", "re_n", "re_lap", "n0", "lap_scale", "d_over_
 _INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zero
          "gradient",  # GRADIENTS
          "shift",  # SHIFTS
-         "free_slip")  # 1: wall and dummy neighbours left out of the viscous Laplacian (mps.wall_slip)
+         "free_slip",
+         "shift_velocity")  # 1: the shift scales with |u_i| dt (mps.shift_scale = "velocity")  # 1: wall and dummy neighbours left out of the viscous Laplacian (mps.wall_slip)
 #: the run's constants, every stage reads them from here (float64, the integer switches int64)
 Consts = namedtuple("Consts", _FLOATS + _INTS)
 N_FLOAT_CONSTS = len(_FLOATS)
@@ -61,7 +62,7 @@ def consts(prm) -> Consts:
     return Consts(coll_d2=float(prm.collision_dist) * float(prm.collision_dist),
                   fallback_det=CORRECTION_FALLBACK_DET, dummy_mode=int(prm.dummy_mode),
                   gradient=int(prm.gradient_mode), shift=int(prm.shift_mode),
-                  free_slip=int(prm.free_slip), **vals)
+                  free_slip=int(prm.free_slip), shift_velocity=int(prm.shift_velocity), **vals)
 
 
 body = njit(inline="always", cache=True)
@@ -355,7 +356,11 @@ def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwa
       Duan et al. 2018 IJNME 115:1287), D I where det(D M_i) < ``c.fallback_det``;
     * ``corrected_stab`` (3): the corrected gradient plus the repulsive term
       2 D/n0 (P_i - Phat_i) S_i, S_i = sum_j W r_ij / r^2, Phat_i = min(P_i, min_j P_j)
-      (the CMPS idea of Khayyer & Gotoh 2008, as a lattice-restoring term).
+      (the CMPS idea of Khayyer & Gotoh 2008, as a lattice-restoring term);
+    * ``corrected_pair`` (4): the corrected gradient plus a pair-antisymmetric restoring term
+      D/n0 sum_j (Ps_i + Ps_j) W r_ij / r^2 with Ps = min(P, rho g re): of the size of 3's term in
+      the bulk, zero at the surface, but momentum-conserving pair by pair (and a central pair force
+      where Ps is at its cap), so it cannot pump energy the way a per-particle term can.
 
     None of them is antisymmetric in (i, j): ``fwall`` (the wall part) is written for the
     diagnostics, but the tank force of such a run is the wall-pressure integral (mps.step).
@@ -375,6 +380,10 @@ def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwa
     sx = 0.0
     sz = 0.0
     pmin = p[i] + 0.0
+    qx = 0.0
+    qz = 0.0
+    pcap = c.rho * c.g * c.re_n
+    psi = min(max(p[i], 0.0), pcap)
     for k in range(ptr[i], ptr[i + 1]):
         j = idx[k]
         dx = pos[j, 0] - pos[i, 0]
@@ -396,12 +405,18 @@ def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwa
         sz += w * dz / r2
         if p[j] < pmin:
             pmin = p[j] + 0.0
+        q = (psi + min(max(p[j], 0.0), pcap)) * w / r2
+        qx += q * dx
+        qz += q * dz
     n0 = c.n0
     if c.gradient >= 2:
         cxx, cxz, czz = corrective_inverse_2d(mxx / n0, mxz / n0, mzz / n0, c.dim, c.fallback_det)
         stab = 2.0 * c.d_over_n0 * (p[i] - pmin) if c.gradient == 3 else 0.0
         ax = (cxx * gx + cxz * gz) / n0 + stab * sx
         az = (cxz * gx + czz * gz) / n0 + stab * sz
+        if c.gradient == 4:
+            ax += c.d_over_n0 * qx
+            az += c.d_over_n0 * qz
         fx = (cxx * wx + cxz * wz) / n0
         fz = (cxz * wx + czz * wz) / n0
     else:
@@ -421,7 +436,7 @@ def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwa
 
 
 @body
-def shift(i, pos, ptype, surf, ptr, idx, c, pos_out):
+def shift(i, pos, vel, ptype, surf, ptr, idx, c, pos_out):
     """Particle shifting after the correction (``mps.shift``; 2D, x-z plane), into ``pos_out``
     (neighbours are read at the unshifted positions):
 
@@ -430,6 +445,10 @@ def shift(i, pos, ptype, surf, ptr, idx, c, pos_out):
     * ``ops`` (2): the same with the normal part removed, (I - n n) dr, for surface particles and
       fluid particles with a surface neighbour, n = F / |F| of eq. (8) (Khayyer, Gotoh & Shimizu
       2017 JCP 332:236).
+
+    With ``c.shift_velocity`` (``mps.shift_scale = "velocity"``) the coefficient A l0^2 becomes
+    A l0 |u_i| dt (Skillen et al. 2013 CMAME 265:163, dr = -A h |u| dt grad C): the shift then
+    vanishes where the liquid is still, instead of acting every step at rest.
 
     Capped at 0.05 l0 per step (:func:`mps.physics.kernels.shift_cap`).  Velocities are not
     re-interpolated (the shift is small per step)."""
@@ -460,8 +479,11 @@ def shift(i, pos, ptype, surf, ptr, idx, c, pos_out):
         fz -= w * dz / r
         if surf[j] != 0 and ptype[j] == FLUID:
             near = True
-    ddx = -c.shift_coef * c.l0 * c.l0 * c.d_over_n0 * sx
-    ddz = -c.shift_coef * c.l0 * c.l0 * c.d_over_n0 * sz
+    scale = c.l0 * c.l0
+    if c.shift_velocity:
+        scale = c.l0 * c.dt * math.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1] + vel[i, 2] * vel[i, 2])
+    ddx = -c.shift_coef * scale * c.d_over_n0 * sx
+    ddz = -c.shift_coef * scale * c.d_over_n0 * sz
     if c.shift == 2 and near:
         fm = math.sqrt(fx * fx + fz * fz)
         if fm > 0.0:

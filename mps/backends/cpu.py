@@ -122,7 +122,7 @@ class CPUBackend(Backend):
         st.pos, st.pos_tmp = st.pos_tmp, st.pos
 
     def shift(self, st):
-        K.shift(st.pos, st.ptype, st.surf, st.ptr, st.idx, st.c, st.pos_tmp)
+        K.shift(st.pos, st.vel, st.ptype, st.surf, st.ptr, st.idx, st.c, st.pos_tmp)
         st.pos, st.pos_tmp = st.pos_tmp, st.pos
 
     def tank_force(self, st):

@@ -178,9 +178,9 @@ def pressure_correct_difference(pos, vel, p, ptype, ptr, idx, c, pos_out, fwall)
 
 
 @njit(parallel=True, cache=True)
-def shift(pos, ptype, surf, ptr, idx, c, pos_out):
+def shift(pos, vel, ptype, surf, ptr, idx, c, pos_out):
     for i in prange(pos.shape[0]):
-        B.shift(i, pos, ptype, surf, ptr, idx, c, pos_out)
+        B.shift(i, pos, vel, ptype, surf, ptr, idx, c, pos_out)
 
 
 # ----------------------------------------------------------------------------- operators (tests, packing)

@@ -72,7 +72,7 @@ def test_shift_leaves_the_regular_lattice_alone_and_evens_out_a_disordered_one()
     pos, inner = _lattice(12, 0.0)
     ptr, idx = K.neighbour_list(pos, lc.re_n)
     out = np.empty_like(pos)
-    K.shift(pos, ptype_of(len(pos)), np.zeros(len(pos), np.int8), ptr, idx, _consts(lc, shift=1, shift_coef=0.1), out)
+    K.shift(pos, np.zeros_like(pos), ptype_of(len(pos)), np.zeros(len(pos), np.int8), ptr, idx, _consts(lc, shift=1, shift_coef=0.1), out)
     assert np.max(np.abs(out[inner] - pos[inner])) < 1e-15
     pos, inner = _lattice(12, 0.2)
     n0 = np.empty(len(pos))
@@ -81,7 +81,7 @@ def test_shift_leaves_the_regular_lattice_alone_and_evens_out_a_disordered_one()
         K.number_density(pos, ptr, idx, lc.re_n, n0)
         if _ == 0:
             spread0 = np.std(n0[inner])
-        K.shift(pos, ptype_of(len(pos)), np.zeros(len(pos), np.int8), ptr, idx, _consts(lc, shift=1, shift_coef=0.1), out)
+        K.shift(pos, np.zeros_like(pos), ptype_of(len(pos)), np.zeros(len(pos), np.int8), ptr, idx, _consts(lc, shift=1, shift_coef=0.1), out)
         pos = out.copy()
     assert np.std(n0[inner]) < 0.5 * spread0
 
@@ -155,3 +155,25 @@ def test_named_schemes_fill_their_keys_and_refuse_contradictions():
         resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "paper", "collision": True}}])
     with pytest.raises(C.ConfigError, match="mps.scheme = 'best': allowed 'custom', 'paper'"):
         resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "best"}}])
+
+
+def test_velocity_scaled_shift_is_still_at_rest_and_the_constant_one_at_speed():
+    """mps.shift_scale = "velocity": dr = -A l0 |u| dt S_i.  No shift at u = 0 (the constant form
+    moves a disordered lattice every step); at a uniform speed U it equals the constant form with
+    A_c = A |U| dt / l0."""
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    pos, _ = _lattice(10, 0.2)
+    ptype = np.full(len(pos), FLUID, np.int8)
+    surf = np.zeros(len(pos), np.int8)
+    ptr, idx = K.neighbour_list(pos, lc.re_n)
+    cv = _consts(lc, shift=1, shift_coef=2.0, dt=1e-3)._replace(shift_velocity=1)
+    out = np.empty_like(pos)
+    K.shift(pos, np.zeros_like(pos), ptype, surf, ptr, idx, cv, out)
+    assert np.array_equal(out, pos)
+    vel = np.zeros_like(pos)
+    vel[:, 0] = 0.3
+    K.shift(pos, vel, ptype, surf, ptr, idx, cv, out)
+    ref = np.empty_like(pos)
+    K.shift(pos, vel, ptype, surf, ptr, idx, _consts(lc, shift=1, shift_coef=2.0 * 0.3 * 1e-3 / L0, dt=1e-3), ref)
+    assert np.max(np.abs(out - pos)) > 1e-7  # it does move them (3e-6 m here)
+    assert np.allclose(out, ref, rtol=0, atol=1e-15)
