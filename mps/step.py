@@ -107,7 +107,10 @@ def advance(backend, st, cfg: Config, t: float) -> StepInfo:
         backend.shift(st)  # 8b particle shifting (mps.shift; off in the paper's scheme)
     f, fw = backend.tank_force(st)  # 9
     if not reaction_force_exact(prm):
-        f = fw  # the reaction sum needs an antisymmetric gradient: report the wall-pressure integral
+        # the pressure part of the reaction sum needs an antisymmetric gradient: the wall-pressure
+        # integral replaces it; the reactions that stay exact (viscous, collisions and the restoring
+        # term of corrected_pair, all pairwise) are in f, since fwall carries no gradient part then
+        f = fw + f
     return StepInfo(t=t1, x_tank=x, force=f, force_wall_pressure=fw, ppe_iters=iters, ppe_residual=res)
 
 

@@ -28,8 +28,11 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
+from pathlib import Path
+
 from numba import njit
 
+from .jitcache import drop_stale
 from ..physics.kernels import (
     DUMMY, FLUID, WALL, collision_impulse, corrective_inverse_2d, divergence_term, gradient_coef,
     gradient_coef_diff, hydrostatic_extrapolation, is_surface, laplacian_coef, ppe_source, shift_cap,
@@ -65,6 +68,7 @@ def consts(prm) -> Consts:
                   free_slip=int(prm.free_slip), shift_velocity=int(prm.shift_velocity), **vals)
 
 
+drop_stale(__file__, [Path(__file__).parents[1] / "physics" / "kernels.py"])  # see jitcache
 body = njit(inline="always", cache=True)
 
 
@@ -362,8 +366,10 @@ def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwa
       the bulk, zero at the surface, but momentum-conserving pair by pair (and a central pair force
       where Ps is at its cap), so it cannot pump energy the way a per-particle term can.
 
-    None of them is antisymmetric in (i, j): ``fwall`` (the wall part) is written for the
-    diagnostics, but the tank force of such a run is the wall-pressure integral (mps.step).
+    The gradient part of none of them is antisymmetric in (i, j), so its wall pairs give no exact
+    reaction: ``fwall`` holds only the antisymmetric restoring term's wall part (4; zero for 1-3),
+    and the tank force is the wall-pressure integral plus the reactions in ``fwall``, ``fvisc`` and
+    the collisions (mps.step).
     """
     if ptype[i] != FLUID:
         for a in range(3):
@@ -382,6 +388,8 @@ def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwa
     pmin = p[i] + 0.0
     qx = 0.0
     qz = 0.0
+    qwx = 0.0
+    qwz = 0.0
     pcap = c.rho * c.g * c.re_n
     psi = min(max(p[i], 0.0), pcap)
     for k in range(ptr[i], ptr[i + 1]):
@@ -408,22 +416,28 @@ def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwa
         q = (psi + min(max(p[j], 0.0), pcap)) * w / r2
         qx += q * dx
         qz += q * dz
+        if ptype[j] != FLUID:
+            qwx += q * dx
+            qwz += q * dz
     n0 = c.n0
     if c.gradient >= 2:
         cxx, cxz, czz = corrective_inverse_2d(mxx / n0, mxz / n0, mzz / n0, c.dim, c.fallback_det)
         stab = 2.0 * c.d_over_n0 * (p[i] - pmin) if c.gradient == 3 else 0.0
         ax = (cxx * gx + cxz * gz) / n0 + stab * sx
         az = (cxz * gx + czz * gz) / n0 + stab * sz
-        if c.gradient == 4:
-            ax += c.d_over_n0 * qx
-            az += c.d_over_n0 * qz
-        fx = (cxx * wx + cxz * wz) / n0
-        fz = (cxz * wx + czz * wz) / n0
     else:
         ax = c.d_over_n0 * gx
         az = c.d_over_n0 * gz
-        fx = c.d_over_n0 * wx
-        fz = c.d_over_n0 * wz
+    # the gradient's wall pairs give no exact reaction (its pair terms do not cancel): the tank
+    # takes the wall-pressure integral instead; corrected_pair's restoring term is antisymmetric,
+    # so its wall part is a reaction and goes into fwall
+    fx = 0.0
+    fz = 0.0
+    if c.gradient == 4:
+        ax += c.d_over_n0 * qx
+        az += c.d_over_n0 * qz
+        fx = c.d_over_n0 * qwx
+        fz = c.d_over_n0 * qwz
     s = c.dt / c.rho
     vel[i, 0] -= s * ax
     vel[i, 2] -= s * az

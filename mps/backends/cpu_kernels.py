@@ -15,6 +15,11 @@ import numpy as np
 from numba import njit, prange
 
 from . import bodies as B
+from .jitcache import drop_stale as _drop_stale
+from pathlib import Path as _Path
+
+# the loops inline bodies.py and physics/kernels.py: their edits must invalidate this cache too
+_drop_stale(__file__, [_Path(B.__file__), _Path(B.__file__).parents[1] / "physics" / "kernels.py"])
 
 # ----------------------------------------------------------------------------- neighbours
 
