@@ -19,6 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sloshcase.motion import from_config as motion_from_config
+
 from . import figures, score, snapshots
 from . import theory as th
 from .config import ConfigError
@@ -210,7 +212,10 @@ def frequency_page(f: float, by_solver: dict, thr: dict, out: Path, case_config:
         if th.resonant_mode(modes, 2 * math.pi * f) is None:
             tt = np.linspace(0.0, float(any_run.t[-1]), max(2000, int(any_run.t[-1] * f * 200)))
             try:
-                ft, _ = th.force_history(modes, tt, any_run.amplitude, f, case.tank.length, any_run.ramp_time)
+                if case.motion.kind == "sine" and case.motion.phase == 0.0 and case.motion.stop_time == 0.0:
+                    ft, _ = th.force_history(modes, tt, any_run.amplitude, f, case.tank.length, any_run.ramp_time)
+                else:  # a phase, a stop or a motion table: the same modal equations driven by x_T''(t)
+                    ft, _ = th.motion_force_history(modes, tt, motion_from_config(case.motion), case.tank.length)
                 th_hist = (tt, ft)
             except ValueError:
                 th_hist = None

@@ -11,7 +11,7 @@ from dataclasses import dataclass, asdict, field
 from functools import lru_cache
 
 import numpy as np
-from sloshcase.config import Shared, shared_from_dict
+from sloshcase.config import ConfigError, Shared, shared_from_dict
 
 from . import metrics as M
 from . import theory as th
@@ -143,6 +143,10 @@ class TheoryPoint:
 
 def theory_point(config: dict | Shared, frequency: float) -> TheoryPoint:
     c = case_of(config)
+    if c.motion.kind != "sine" or c.motion.phase != 0.0:
+        raise ConfigError(f"linear theory's steady force amplitude at f = {frequency:g} Hz needs a sine of phase 0 "
+                          f"(this case has motion.kind = {c.motion.kind!r}, phase = {c.motion.phase:g}); "
+                          "for any other motion use compare.theory.motion_force_history (the force history)")
     modes = theory_modes(c)
     length, amp = c.tank.length, c.motion.amplitude
     a = float(th.force_amplitude(modes, frequency, amp, length)[0])

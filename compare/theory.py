@@ -321,6 +321,50 @@ def tank_motion(t, amplitude: float, frequency: float, ramp_time: float = 0.0, s
     return x, v, acc
 
 
+def motion_force_history(modes: Modes, t, motion, length: float = 1.0, zeta=0.0):
+    """Linear force history F_x(t) [N] for t > 0 from rest under any prescribed sway ``motion`` (an
+    object of ``sloshcase.motion``: ``state(t)`` -> x, v, a; a sine with a phase, or a motion table).
+
+    The same modal equations as :func:`force_history`, driven by the motion's acceleration: the force
+    is the convolution of x_T'' with the modal impulse responses, integrated as ODEs
+    w_n'' + 2 zeta_n omega_n w_n' + omega_n^2 w_n = -x_T'' from rest, F_x = -m_L x_T'' - sum m_n w_n''.
+    A start with velocity v(0) != 0 is a jump from rest: the modal masses stay at rest (w_n'(0) =
+    -v(0)) and the impulse J = -(m_L - sum m_n) v(0) [N s] is returned as the second value.  Only the
+    sway (x) of the motion enters: a heave (z column) is not linear sway theory (ValueError)."""
+    from scipy.integrate import solve_ivp
+
+    if getattr(motion, "has_heave", False):
+        raise ValueError("linear sway theory: the motion table has a z column (heave); theory covers sway (x) only")
+    t = np.asarray(t, dtype=float)
+    zeta = np.broadcast_to(np.asarray(zeta, dtype=float), modes.kappa.shape)
+    wn, m = modes.omega, modes.modal_mass
+    m_rigid = modes.liquid_mass - m.sum()
+
+    def acc_of(tt):
+        return motion.state(tt)[2] if tt >= 0.0 else 0.0
+
+    def rhs(tt, y):
+        wv, wd = y[: len(wn)], y[len(wn):]
+        return np.concatenate([wd, -acc_of(tt) - 2.0 * zeta * wn * wd - wn ** 2 * wv])
+
+    v0 = motion.state(0.0)[1]
+    y0 = np.zeros(2 * len(wn))
+    y0[len(wn):] = -v0
+    t_eval = np.clip(t, 0.0, None)
+    scale = max(abs(v0), motion.speed_bound(), 1e-12)
+    f_top = max(getattr(motion, "frequency", 0.0) if motion.kind == "sine" else 0.0, wn.max() / (2 * math.pi))
+    sol = solve_ivp(rhs, (0.0, float(t_eval.max())), y0, t_eval=np.unique(t_eval), method="DOP853",
+                    rtol=1e-10, atol=1e-12 * scale, max_step=0.05 / f_top)
+    ys = np.empty((len(t), 2 * len(wn)))
+    for j in range(2 * len(wn)):
+        ys[:, j] = np.interp(t_eval, sol.t, sol.y[j])
+    wv, wd = ys[:, : len(wn)], ys[:, len(wn):]
+    acc = np.array([acc_of(ti) for ti in t])
+    wdd = -acc[:, None] - 2.0 * zeta * wn * wd - wn ** 2 * wv
+    f = -modes.liquid_mass * acc - wdd @ m
+    return length * np.where(t > 0, f, 0.0), -length * m_rigid * v0
+
+
 def force_history(modes: Modes, t, amplitude: float, frequency: float, length: float = 1.0,
                   ramp_time: float = 0.0, zeta=0.0, stop_time: float = 0.0):
     """Linear force history F_x(t) [N] for t > 0 from rest, x_T as in ``tank_motion``.

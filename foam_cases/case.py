@@ -14,7 +14,9 @@ import shutil
 from importlib import resources
 from pathlib import Path
 
-from sloshcase.motion import sway_displacement
+import numpy as np
+from sloshcase.motion import from_config as motion_from_config
+from sloshcase.rundir import write_json
 
 from . import dictionary, openfoam
 from .config import Config
@@ -27,9 +29,16 @@ def template_dir(dim: int) -> Path:
     return Path(str(resources.files("foam_cases") / "templates" / TEMPLATES[dim]))
 
 
+def moves(cfg: Config) -> bool:
+    """Whether the tank moves at all: a motion table, or a sine of non-zero amplitude."""
+    return cfg.motion.kind == "table" or cfg.motion.amplitude > 0
+
+
 def motion_kind(cfg: Config) -> str:
-    """oscillatingLinearMotion for the paper's impulsive, endless sway; a table otherwise."""
-    plain = cfg.motion.ramp_time == 0 and cfg.motion.stop_time == 0
+    """oscillatingLinearMotion for the paper's impulsive, endless sway (phase 0); a table otherwise
+    (a ramp, a stop, a phase or a motion table)."""
+    m = cfg.motion
+    plain = m.kind == "sine" and m.ramp_time == 0 and m.stop_time == 0 and m.phase == 0
     return "oscillatingLinearMotion" if plain else "tabulated6DoFMotion"
 
 
@@ -54,7 +63,7 @@ def parameters(cfg: Config, mesh: Mesh, *, static: bool, t_end: float, write_int
         "nuAir": fo.nu_air,
         "sigma": fo.sigma,  # N/m
         "gravity": (0.0, 0.0, -cfg.fluid.g),  # m/s^2
-        "dynamicFvMesh": "staticFvMesh" if static or m.amplitude == 0 else "dynamicMotionSolverFvMesh",
+        "dynamicFvMesh": "staticFvMesh" if static or not moves(cfg) else "dynamicMotionSolverFvMesh",
         "motionFunction": motion_kind(cfg),
         "swayAmplitude": (m.amplitude, 0.0, 0.0),  # m
         "swayOmega": 2.0 * math.pi * m.frequency,  # rad/s
@@ -70,31 +79,95 @@ def parameters(cfg: Config, mesh: Mesh, *, static: bool, t_end: float, write_int
         "simpleN": (max(1, np), 1, 1) if cfg.dim == 2 else (1, max(1, np), 1),
         "probesEnabled": bool(probes),
         "probeLocations": probes or [(0.0, 0.0, -R)],
+        # wave gauges: probes of alpha.water at the cell centres of the vertical cell column through each
+        # gauge (gauge_columns), kept in their cells as the mesh moves (fixedLocations false)
+        "gaugesEnabled": bool(cfg.gauges),
+        "gaugeLocations": [tuple(pt) for col in gauge_columns(mesh, cfg.gauges) for pt in col["points"]]
+        or [tuple(mesh.ref_point)],
     }
 
 
+def gauge_columns(mesh: Mesh, gauges) -> list[dict]:
+    """The cell column of each wave gauge (x_g, y_g) [m] on a castellated mesh: the cells whose x (and,
+    in 3D, y) extent holds the gauge, bottom to top.  Each column: ``points`` (their centres, where
+    the probes sit), ``dz`` (their heights) and ``z_lo`` (the column's bottom) [m].  The gauge's
+    elevation is z_lo + sum(alpha_k dz_k): the liquid height over the gauge, the column integral of
+    the volume fraction that OpenFOAM's interfaceHeight function object computes (v1912 does not
+    ship it, so foam_cases.results does the sum).  The column is the cells' own: a gauge reads the
+    cell column it lies in (on a cell face, the one on its +x side), i.e. at the column centre, within
+    h / 2 of the gauge's x."""
+    if not gauges:
+        return []
+    if mesh.kind != "castellated":
+        raise ValueError(f"output.gauges need the castellated mesh (cell columns); this mesh is {mesh.kind!r}")
+    corners = mesh.nodes[mesh.hexes]
+    lo, hi = corners.min(axis=1), corners.max(axis=1)
+    cols = []
+    for xg, yg in gauges:
+        sel = (lo[:, 0] <= xg) & (xg < hi[:, 0])
+        if mesh.dim == 3:
+            sel &= (lo[:, 1] <= yg) & (yg < hi[:, 1])
+        idx = np.flatnonzero(sel)
+        if idx.size == 0:
+            raise ValueError(f"output.gauges x = {xg:g} m: no cell column of the {mesh.cell_size:g} m mesh there "
+                             "(too close to the wall)")
+        idx = idx[np.argsort(lo[idx, 2])]
+        if mesh.dim == 2:  # one cell across the slab
+            idx = idx[np.unique(lo[idx, 2], return_index=True)[1]]
+        gap = np.abs(lo[idx[1:], 2] - hi[idx[:-1], 2]).max() if idx.size > 1 else 0.0
+        if gap > 1e-9 * mesh.cell_size + 1e-12:
+            raise ValueError(f"output.gauges x = {xg:g} m: the cell column there is not contiguous")
+        cols.append({"x": float(xg), "y": float(yg), "z_lo": float(lo[idx[0], 2]),
+                     "dz": [float(v) for v in hi[idx, 2] - lo[idx, 2]],
+                     "points": [tuple(float(c) for c in corners[i].mean(axis=0)) for i in idx]})
+    return cols
+
+
 def motion_table(cfg: Config, t_end: float) -> str:
-    """``tabulated6DoFMotion`` table: ``(t ((x y z) (roll pitch yaw)))``, x from sway_displacement.
+    """``tabulated6DoFMotion`` table: ``(t ((x y z) (roll pitch yaw)))``, the displacement
+    x(t) - x(0) (and z(t) - z(0) of a table with a z column) of the one motion object both solvers
+    use (``sloshcase.motion.from_config``: the sine formula, or the cubic spline of a motion table).
+    The tank stands at its t = 0 position when the run starts, as in the MPS solver.
 
     v1912 interpolates the table with a Catmull-Rom spline (interpolateSplineXY); a spacing of
     at most 1 ms and 1/400 of a period keeps the interpolated displacement within ~1e-9 m of the
     formula, so the mesh acceleration (second difference over the solver's step) is not polluted.
+    A sine's table outlasts the end time by 0.1 s; a motion table's stops two rows after the end
+    time (its spline extrapolated by at most 2 ms when it ends exactly at time.t_end).
     """
     m = cfg.motion
+    mo = motion_from_config(m)
     dt = min(1e-3, 1.0 / (400.0 * m.frequency))
-    n = math.ceil((t_end + 0.1) / dt) + 1  # the table must outlast the end time
-    rows = [f"({i * dt:.9g} (({sway_displacement(i * dt, m.amplitude, m.frequency, m.ramp_time, m.stop_time):.12g} 0 0) (0 0 0)))"
-            for i in range(n)]
+    pad = 0.1 if m.kind == "sine" else 2 * dt
+    n = math.ceil((t_end + pad) / dt) + 1  # the table must outlast the end time
+    z0 = mo.heave(0.0)[0]
+    rows = []
+    for i in range(n):
+        t = i * dt
+        z = f"{mo.heave(t)[0] - z0:.12g}" if mo.has_heave else "0"
+        rows.append(f"({t:.9g} (({mo.offset(t):.12g} 0 {z}) (0 0 0)))")
     return f"{n}\n(\n" + "\n".join(rows) + "\n)\n"
+
+
+def _motion_words(cfg: Config) -> str:
+    m = cfg.motion
+    if m.kind == "table":
+        return motion_from_config(m).describe()
+    words = f"A = {m.amplitude:g} m, f = {m.frequency:g} Hz, ramp = {m.ramp_time:g} s, stop = {m.stop_time:g} s"
+    return words + (f", phase = {m.phase:g} rad" if m.phase else "")
 
 
 def assemble(cfg: Config, mesh: Mesh, dest: Path, params: dict, msh: Path | None = None) -> None:
     """Copy the template to ``dest`` and write caseParameters (+ motion table, + mesh file)."""
     shutil.copytree(template_dir(cfg.dim), dest)
     header = (f"case {cfg.case}: R = {cfg.tank.radius:g} m, L = {cfg.tank.length:g} m, fill = {cfg.tank.fill:g}, "
-              f"A = {cfg.motion.amplitude:g} m, f = {cfg.motion.frequency:g} Hz, ramp = {cfg.motion.ramp_time:g} s, stop = {cfg.motion.stop_time:g} s\n"
+              f"{_motion_words(cfg)}\n"
               f"mesh {mesh.kind}, h = {mesh.cell_size:g} m, {mesh.n_cells} cells")
     (dest / "system" / "caseParameters").write_text(dictionary.write_parameters(params, header))
+    cols = gauge_columns(mesh, cfg.gauges)
+    if cols:  # what foam_cases.results.gauges_table needs to turn the probes into elevations
+        write_json(dest / "gauges.json", {"note": "wave gauges: z = z_lo + sum(alpha_k dz_k) over each column's probes, "
+                                                  "in the order of system/controlDict's gauges probes", "columns": cols})
     if params["motionFunction"] == "tabulated6DoFMotion":
         (dest / "constant" / "motion.dat").write_text(motion_table(cfg, params["tEnd"]))
     if msh is not None:

@@ -4,7 +4,7 @@ The configuration is the project's shared TOML document (``data/case_paper.toml`
 ``[tank]``, ``[motion]``, ``[fluid]`` and ``[time]`` mean the same thing to the MPS solver and to
 OpenFOAM; ``[foam]`` holds the keys only this package reads (mesh kind, resolution preset, Courant
 limits, processes, air and surface tension).  Sections that belong to the MPS side (``[mps]``,
-``[output]``, ``[initial]``) are accepted: ``[output].probes`` becomes wall-pressure probes, and
+``[output]``, ``[initial]``) are accepted: ``[output].probes`` becomes wall-pressure probes, ``[output].gauges`` wave gauges, and
 ``[initial].kind`` must be ``"fill"`` (still liquid), the only start OpenFOAM cases here support.
 
 Values are data, never code: every number is checked to be finite and in range, every word to be
@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from sloshcase.config import (CaseConfig, ConfigError, Fluid, Motion, Tank, Time, build_section, check, check_choices, merge,
-                              read_toml, to_toml, validate_shared)
+                              gauge_points, read_toml, resolve_paths, to_toml, validate_shared)
 
 
 # [tank], [motion], [fluid], [time]: the shared sections and their one set of ranges (sloshcase),
@@ -88,6 +88,7 @@ CASES = {
 class Config(CaseConfig):  # case, tank, motion, fluid, time (sloshcase), then the OpenFOAM section
     foam: Foam
     probes: tuple = field(default_factory=tuple)  # ((x, y, z), ...) m, from [output].probes
+    gauges: tuple = field(default_factory=tuple)  # ((x, y), ...) m, wave gauges from [output].gauges (tank coordinates)
     foreign: dict = field(default_factory=dict)  # other solvers' sections, kept for config.toml
 
     @property
@@ -159,9 +160,10 @@ def from_dict(d: dict) -> Config:
     if kind != "fill":
         raise ConfigError(f"initial.kind = {kind!r}; allowed in foam_cases: fill (still liquid at the fill level)")
     probes = _probes(foreign.get("output", {}).get("probes", []))
-    if not CASES[case].moving and built["motion"].amplitude != 0.0:
-        built["motion"] = dataclasses.replace(built["motion"], amplitude=0.0)
-    cfg = Config(case=case, probes=probes, foreign=foreign, **built)
+    if not CASES[case].moving and (built["motion"].amplitude != 0.0 or built["motion"].kind != "sine"):
+        built["motion"] = dataclasses.replace(built["motion"], kind="sine", table="", amplitude=0.0)
+    gauges = gauge_points(foreign.get("output", {}).get("gauges", []), built["tank"], CASES[case].dim)
+    cfg = Config(case=case, probes=probes, gauges=gauges, foreign=foreign, **built)
     validate(cfg)
     return cfg
 
@@ -203,6 +205,8 @@ def validate(cfg: Config) -> None:
     _range(0 <= fo.sigma <= 10, "foam.sigma", fo.sigma, "0 <= sigma <= 10 N/m")
     _range(0 < fo.smoke_t_end <= 10, "foam.smoke_t_end", fo.smoke_t_end, "0 < smoke_t_end <= 10 s")
     _range(0 < fo.smoke_max_co <= 1e-3, "foam.smoke_max_co", fo.smoke_max_co, "0 < smoke_max_co <= 1e-3")
+    _range(not cfg.gauges or fo.mesh == "castellated", "foam.mesh", fo.mesh,
+           "'castellated' with output.gauges (a gauge sums alpha over a vertical cell column)")
     for p in cfg.probes:
         x, y, z = p
         inside = math.hypot(x, z) <= t.radius * (1 + 1e-9) and (cfg.dim == 2 or abs(y) <= t.length / 2)
@@ -216,9 +220,9 @@ def load(path: str | Path | None = None, overrides: dict | None = None) -> Confi
     """Defaults (the paper's case) <- the TOML file at ``path`` <- ``overrides`` (nested dict)."""
     d: dict = {}
     if path is not None:
-        d = read_toml(path)
+        d = resolve_paths(read_toml(path), Path(path).parent)  # motion.table: relative to the case file
     if overrides:
-        d = merge(d, overrides)
+        d = merge(d, resolve_paths(overrides, Path.cwd()))
     return from_dict(d)
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sloshcase.motion import sway_displacement
+from sloshcase.motion import SineMotion, from_config
 
 HEADER = ("t", "x_tank", "Fx", "Fy", "Fz")
 _NUM = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?|[-+]?(?:nan|inf)", re.IGNORECASE)
@@ -59,16 +59,80 @@ def read_force_dat(path: Path) -> np.ndarray:
     return np.array(rows, dtype=float).reshape(-1, 4)
 
 
-def forces_table(case: Path, scale: float, amplitude: float, frequency: float, ramp_time: float,
-                 stop_time: float = 0.0) -> np.ndarray:
-    """(n, 5) array t, x_tank, Fx, Fy, Fz: forces scaled by ``scale``; later files win on overlap."""
+def forces_table(case: Path, scale: float, amplitude: float = 0.0, frequency: float = 1.0, ramp_time: float = 0.0,
+                 stop_time: float = 0.0, *, motion=None) -> np.ndarray:
+    """(n, 5) array t, x_tank, Fx, Fy, Fz: forces scaled by ``scale``; later files win on overlap.
+    x_tank is x(t) of ``motion`` (a ``[motion]`` section: sine or table, sloshcase.motion.from_config),
+    or of the sine given by the other arguments when ``motion`` is None."""
     data = np.zeros((0, 4))
     for f in force_files(case):
         new = read_force_dat(f)
         if new.size:
             data = np.vstack([data[data[:, 0] < new[0, 0]], new])
-    x = np.array([sway_displacement(t, amplitude, frequency, ramp_time, stop_time) for t in data[:, 0]])
+    mo = from_config(motion) if motion is not None else SineMotion(amplitude, frequency, ramp_time, stop_time)
+    x = np.array([mo.position(t) for t in data[:, 0]])
     return np.column_stack([data[:, 0], x, data[:, 1:4] * scale])
+
+
+# --------------------------------------------------------------------------- wave gauges
+def read_probe_dat(path: Path, n: int) -> np.ndarray:
+    """(rows, 1 + n) array: time and the ``n`` probe values of a ``probes`` function-object file
+    (``#`` header lines skipped; a truncated last line, or one with another count, dropped)."""
+    rows = []
+    for line in Path(path).read_text(errors="replace").splitlines():
+        if not line.strip() or line.lstrip().startswith("#"):
+            continue
+        vals = line.split()
+        if len(vals) != n + 1:
+            continue
+        try:
+            rows.append([float(v) for v in vals])
+        except ValueError:
+            continue
+    return np.array(rows, dtype=float).reshape(-1, n + 1)
+
+
+def gauges_table(case: Path) -> np.ndarray | None:
+    """(rows, 1 + G) array t, z_0 .. z_{G-1}: the free-surface elevation [m] (tank coordinates) at each
+    gauge, z = z_lo + sum_k alpha_k dz_k over its cell column (``case/gauges.json``, written by
+    foam_cases.case.assemble), from ``postProcessing/gauges/<start>/alpha.water``; later start times win
+    on overlap (a resumed run).  None when the case has no gauges."""
+    import json
+
+    layout = Path(case) / "gauges.json"
+    if not layout.exists():
+        return None
+    cols = json.loads(layout.read_text())["columns"]
+    n = sum(len(c["dz"]) for c in cols)
+    root = Path(case) / "postProcessing" / "gauges"
+
+    def start(p: Path) -> float:
+        try:
+            return float(p.parent.name)
+        except ValueError:
+            return float("inf")
+
+    data = np.zeros((0, n + 1))
+    for f in sorted(root.glob("*/alpha.water"), key=start):
+        new = read_probe_dat(f, n)
+        if new.size:
+            data = np.vstack([data[data[:, 0] < new[0, 0]], new])
+    out = [data[:, 0]]
+    k = 0
+    for c in cols:
+        dz = np.asarray(c["dz"])
+        alpha = np.clip(data[:, 1 + k:1 + k + dz.size], 0.0, 1.0)
+        out.append(c["z_lo"] + alpha @ dz)
+        k += dz.size
+    return np.column_stack(out)
+
+
+def write_gauges_csv(table: np.ndarray, path: Path) -> None:
+    """gauges.csv: t [s], z_0, z_1, ... [m] (the schema of the MPS run folder)."""
+    with open(path, "w", newline="") as fh:
+        fh.write("t," + ",".join(f"z_{k}" for k in range(table.shape[1] - 1)) + "\n")
+        for r in table:
+            fh.write(",".join(f"{v:.9g}" for v in r) + "\n")
 
 
 def write_forces_csv(table: np.ndarray, path: Path) -> None:

@@ -132,7 +132,7 @@ def _run(cfg: Config, out: Path, *, smoke: bool | None, argv: list[str], timeout
             "liquid_mass_mesh_kg": rho * mesh.liquid_area * cfg.tank.length,
             "liquid_weight_exact_N": rho * g * cfg.liquid_area * cfg.tank.length,
             "liquid_weight_mesh_N": rho * g * mesh.liquid_area * cfg.tank.length,
-            "motion": casemod.motion_kind(cfg) if spec.moving and cfg.motion.amplitude > 0 else "static",
+            "motion": casemod.motion_kind(cfg) if spec.moving and casemod.moves(cfg) else "static",
         })
         params = casemod.parameters(cfg, mesh, static=not spec.moving, t_end=cfg.time.t_end,
                                     write_interval=cfg.write_interval, np=np_)
@@ -410,7 +410,7 @@ def _finish(cfg: Config, out: Path, case_dir: Path, scale: float, summary: dict,
     """forces.csv from whatever force.dat holds, then summary.json (also after a failure)."""
     m = cfg.motion
     try:
-        table = results.forces_table(case_dir, scale, m.amplitude, m.frequency, m.ramp_time, m.stop_time)
+        table = results.forces_table(case_dir, scale, motion=m)
     except (OSError, ValueError):
         table = None
     if table is not None and len(table):
@@ -419,10 +419,19 @@ def _finish(cfg: Config, out: Path, case_dir: Path, scale: float, summary: dict,
         summary["Fz_first_N"] = float(table[0, 4])
         summary["Fz_last_N"] = float(table[-1, 4])
         summary["max_abs_Fx_N"] = float(abs(table[:, 2]).max())
-        if summary.get("motion") not in (None, "static") and m.frequency > 0:
+        if summary.get("motion") not in (None, "static") and m.kind == "sine" and m.frequency > 0:
             peaks = results.peaks_per_cycle(table, m.frequency, t_start=1.0 / m.frequency)
             summary["peak_abs_Fx_per_cycle_N"] = [round(p["max_abs_Fx"], 3) for p in peaks]
             summary["peak_note"] = "max |Fx| per excitation period, the first period (start-up spike) excluded"
+    try:
+        gauges = results.gauges_table(case_dir)
+    except (OSError, ValueError, KeyError):
+        gauges = None
+    if gauges is not None and len(gauges):
+        results.write_gauges_csv(gauges, out / "gauges.csv")
+        summary["gauges"] = {"positions_m": [list(g) for g in cfg.gauges], "rows": int(len(gauges)),
+                             "note": "gauges.csv: t [s], z_k [m] free-surface elevation in tank coordinates "
+                                     "(column integral of alpha.water over the cell column of each gauge)"}
     summary["total_wall_time_s"] = time.perf_counter() - t_wall0
     summary["forces_note"] = ("F = force of the fluid on the tank wall (forces function object: p and viscous "
                               "stress, both phases; the air's share is included and negligible), inertial axes, N")

@@ -12,10 +12,12 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 from typing import Any
 
+from sloshcase import motion as _motion
 from sloshcase.config import (CaseConfig, ConfigError, Fluid, Motion, Tank, Time, build_section, check, check_choices, coerce,
-                              merge, parse_override, parse_value, read_toml, to_toml, validate_shared)
+                              gauge_points, merge, parse_override, parse_value, read_toml, to_toml, validate_shared)
 
 
 # The shared sections, their one set of ranges, --set parsing and the TOML reader/writer live in
@@ -65,6 +67,7 @@ class Output:
     force_every: int = 1  # steps between rows of forces.csv
     vtu: bool = True  # write VTU snapshots and a .pvd collection
     probes: list = field(default_factory=list)  # [[x, y, z], ...] wall points for pressure probes (m)
+    gauges: list = field(default_factory=list)  # [x or [x] or [x, y], ...] m, wave gauges fixed to the tank -> gauges.csv
     progress: bool = True  # progress bar on stderr
     checkpoint_interval: float = 0.0  # s of simulated time between checkpoints (0 = off; the last 3 kept)
 
@@ -117,13 +120,24 @@ class Config(CaseConfig):  # case, tank, motion, fluid, time (sloshcase), then t
         h = self.fluid_depth
         if self.initial.kind == "column":
             h = max(h, self.initial.column_height)
-        return math.sqrt(2.0 * self.fluid.g * h) + self.motion.amplitude * 2 * math.pi * self.motion.frequency
+        return math.sqrt(2.0 * self.fluid.g * h) + self.tank_motion.speed_bound()
+
+    @property
+    def tank_motion(self):
+        """The motion object of [motion] (sloshcase.motion: SineMotion or TableMotion)."""
+        return motion_of(self.motion)
 
     def to_dict(self) -> dict:
         d = {"case": self.case}
         for name in SECTIONS:
             d[name] = dataclasses.asdict(getattr(self, name))
         return d
+
+
+@lru_cache(maxsize=16)
+def motion_of(m: Motion):
+    """sloshcase.motion.from_config, once per (frozen, hashable) [motion] section."""
+    return _motion.from_config(m)
 
 
 # --------------------------------------------------------------------------- building
@@ -191,14 +205,18 @@ def validate(cfg: Config) -> None:
     out = cfg.output
     _range(out.force_every >= 1, "output.force_every", out.force_every, ">= 1 step")
     _range(out.checkpoint_interval >= 0, "output.checkpoint_interval", out.checkpoint_interval, ">= 0 s (0 = off)")
+    gauge_points(out.gauges, t, m2.dim)  # one-line errors naming output.gauges
     for p in out.probes:
         if not (isinstance(p, list) and len(p) == 3 and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in p)):
             raise ConfigError(f"output.probes entry {p!r}: expected [x, y, z] in metres")
         _check_probe(cfg, [float(c) for c in p])
+    if cfg.motion.kind == "table" and cfg.tank_motion.has_heave:
+        raise ConfigError(f"motion.table = {cfg.motion.table!r}: a non-zero z column (heave) is not supported by the "
+                          "MPS solver yet (it moves the tank along x only); drop the column or use the OpenFOAM case")
     # Time-step stability: particles must not cross more than courant_max * l0 per step.
     limit = m2.courant_max * m2.dx / cfg.velocity_scale
     _range(cfg.dt <= limit, "mps.dt", cfg.dt,
-           f"<= {limit:.3g} s = courant_max * l0 / u_ref (u_ref = sqrt(2 g h) + A omega = {cfg.velocity_scale:.3g} m/s)")
+           f"<= {limit:.3g} s = courant_max * l0 / u_ref (u_ref = sqrt(2 g h) + max |v_tank| = {cfg.velocity_scale:.3g} m/s)")
     _range(cfg.dt <= tm.t_end, "mps.dt", cfg.dt, f"<= time.t_end = {tm.t_end:g} s")
 
 

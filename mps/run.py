@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 from sloshcase import rundir
 from sloshcase.provenance import provenance as provenance_record
+from sloshcase.config import resolve_paths
 from sloshcase.rundir import write_json
 
 from . import checkpoint as ckpt
@@ -52,14 +53,14 @@ class RunError(RuntimeError):
 def resolve_config(case_or_file: str, overrides: list[dict] = ()) -> C.Config:
     """Case defaults <- TOML file (if a path was given) <- overrides, validated."""
     if case_or_file.endswith(".toml") or os.sep in case_or_file:
-        user = C.read_toml(case_or_file)
+        user = resolve_paths(C.read_toml(case_or_file), Path(case_or_file).parent)
         name = user.get("case")
         if not isinstance(name, str):
             raise C.ConfigError(f"{case_or_file}: missing top-level key 'case' (one of the registered cases)")
     else:
         user, name = {}, case_or_file
     for o in overrides:
-        user = C.merge(user, o)
+        user = C.merge(user, resolve_paths(o, Path.cwd()))  # a --set motion.table path: relative to here
     name = user.get("case", name)
     case = get_case(name)
     d = C.merge(case.defaults, user)

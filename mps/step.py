@@ -46,7 +46,6 @@ import numpy as np
 from .backends.base import StepParams
 from .config import Config
 from .backends.bodies import GRADIENTS, SHIFTS
-from .physics import motion
 from .physics.lattice import LatticeConstants
 
 DUMMY_MODES = {"hydrostatic": 0, "parent": 1, "zero": 2}
@@ -79,10 +78,9 @@ class StepInfo:
 
 
 def tank_motion(cfg: Config, t: float) -> tuple[float, float, float]:
-    m = cfg.motion
-    return (motion.sway_displacement(t, m.amplitude, m.frequency, m.ramp_time, m.stop_time),
-            motion.sway_velocity(t, m.amplitude, m.frequency, m.ramp_time, m.stop_time),
-            motion.sway_acceleration(t, m.amplitude, m.frequency, m.ramp_time, m.stop_time))
+    """(x, v, a) of the tank at t [m, m/s, m/s^2]: the sine of sloshcase.motion (the same scalar
+    functions as before) or the cubic spline of a motion table, evaluated on the host once per step."""
+    return cfg.tank_motion.state(t)
 
 
 def advance(backend, st, cfg: Config, t: float) -> StepInfo:
@@ -90,7 +88,7 @@ def advance(backend, st, cfg: Config, t: float) -> StepInfo:
     prm: StepParams = st.prm
     t1 = t + prm.dt
     x, v, a = tank_motion(cfg, t1)
-    backend.move_walls(st, x, v)  # 1
+    backend.move_walls(st, x - cfg.tank_motion.x0, v)  # 1 (the walls were built where the tank is at t = 0)
     backend.ensure_neighbours(st)  # positions since the last list: within skin / 2
     backend.predict(st, (0.0, 0.0, -prm.g))  # 2
     if prm.collision:

@@ -61,11 +61,16 @@ class Tank:
 
 @dataclass(frozen=True)
 class Motion:
-    amplitude: float = 0.015  # m, sway amplitude A of x(t) = A r(t) sin(2 pi f t)
+    kind: str = "sine"  # "sine": x(t) = A r(t) sin(2 pi f t + phase) | "table": x(t) (and z(t)) from motion.table
+    amplitude: float = 0.015  # m, sway amplitude A of x(t) = A r(t) sin(2 pi f t + phase)
     frequency: float = 1.2  # Hz, f
     ramp_time: float = 0.0  # s, 0 = impulsive start (paper eq. 9); > 0: r(t) = (1 - cos(pi t / T)) / 2 for t < T
     stop_time: float = 0.0  # s, 0 = sway forever; > 0: the tank stops at its first crest after this time
     #                         (velocity zero there) and stays put: a free-decay run (natural frequency)
+    phase: float = 0.0  # rad, phase of the sine; pi/2 = start at rest at a crest (x(0) = A, v(0) = 0)
+    table: str = ""  # kind = "table": CSV with a header t,x[,z] (s, m, m), >= 4 rows, strictly increasing t,
+    #                  covering [0, time.t_end]; a relative path is relative to the case file (or the current
+    #                  directory for --set); cubic-spline interpolated (sloshcase.motion.TableMotion)
 
 
 @dataclass(frozen=True)
@@ -82,7 +87,7 @@ class Time:
 
 
 SHARED_SECTIONS = {"tank": Tank, "motion": Motion, "fluid": Fluid, "time": Time}
-SHARED_CHOICES = {("tank", "shape"): ("cylinder", "box")}
+SHARED_CHOICES = {("tank", "shape"): ("cylinder", "box"), ("motion", "kind"): ("sine", "table")}
 
 
 @dataclass(frozen=True)
@@ -195,11 +200,77 @@ def validate_shared(s: Any) -> None:
           f">= 0 s and <= time.t_end = {tm.t_end:g} s (0 = impulsive start)")
     check(m.stop_time == 0 or m.stop_time >= m.ramp_time, "motion.stop_time", m.stop_time,
           f"0 (never) or >= motion.ramp_time = {m.ramp_time:g} s")
+    check(-2 * math.pi <= m.phase <= 2 * math.pi, "motion.phase", m.phase, "-2 pi <= phase <= 2 pi rad")
+    if m.kind == "table":
+        validate_table(s)
+    else:
+        check(m.table == "", "motion.table", m.table, "'' unless motion.kind = 'table'")
     check(0 < fl.rho <= 1e5, "fluid.rho", fl.rho, "0 < rho <= 1e5 kg/m^3")
     check(0 <= fl.nu <= 1, "fluid.nu", fl.nu, "0 <= nu <= 1 m^2/s (0 = inviscid)")
     check(0 <= fl.g <= 100, "fluid.g", fl.g, "0 <= g <= 100 m/s^2")
     check(0 < tm.t_end <= 1e5, "time.t_end", tm.t_end, "0 < t_end <= 1e5 s")
     check(tm.output_interval >= 0, "time.output_interval", tm.output_interval, ">= 0 s (0 = no snapshots)")
+
+
+def validate_table(s: Any) -> None:
+    """``motion.kind = "table"``: the table reads (one-line MotionError -> ConfigError otherwise), covers
+    [0, time.t_end] and keeps the tank's excursion |x(t) - x(0)| below the sway limit; the sine's
+    keys other than frequency (a time scale the solvers still use for their output statistics) must
+    be left at their defaults."""
+    from . import motion as _motion
+
+    m, t, tm = s.motion, s.tank, s.time
+    check(m.table != "", "motion.table", m.table, "a CSV file path (t,x[,z]) when motion.kind = 'table'")
+    for key, val in (("ramp_time", m.ramp_time), ("stop_time", m.stop_time), ("phase", m.phase)):
+        check(val == 0.0, f"motion.{key}", val, "0 with motion.kind = 'table' (put the motion itself in the table)")
+    try:
+        tab = _motion.load_table(m.table)
+    except _motion.MotionError as e:
+        raise ConfigError(str(e)) from None
+    if tab.t0 > 0.0:
+        raise ConfigError(f"motion.table = {m.table!r}: starts at t = {tab.t0:g} s; it must start at t <= 0")
+    if tab.t1 < tm.t_end:
+        raise ConfigError(f"motion.table = {m.table!r}: ends at t = {tab.t1:g} s, before time.t_end = {tm.t_end:g} s")
+    exc = tab.excursion(tm.t_end)
+    half = "tank.radius" if t.shape == "cylinder" else "tank.width / 2"
+    if not exc < t.sway_half_extent:
+        raise ConfigError(f"motion.table = {m.table!r}: the tank moves {exc:g} m from its start; allowed: "
+                          f"< {half} = {t.sway_half_extent:g} m")
+
+
+def gauge_points(raw: Any, tank: Tank, dim: int, key: str = "output.gauges") -> tuple:
+    """Wave-gauge positions of ``output.gauges`` as ((x, y), ...) [m] in tank coordinates (fixed to the
+    tank: they move with it).  Each entry is x, [x] or [x, y]; y is the position along the tank axis
+    (3D only: a 2D case takes y = 0 and refuses any other).  A gauge reads the free-surface elevation z
+    (tank coordinates, origin on the axis) over the vertical line through (x, y); it must lie strictly
+    inside the tank's cross-section (|x| < R, or < width / 2) and within its length."""
+    if not isinstance(raw, list):
+        raise ConfigError(f"{key} = {raw!r}: expected a list of gauge positions, e.g. [[0.2], [-0.1, 0.3]]")
+    out = []
+    half = tank.sway_half_extent
+    for g in raw:
+        vals = g if isinstance(g, list) else [g]
+        if not (1 <= len(vals) <= 2 and all(isinstance(c, (int, float)) and not isinstance(c, bool)
+                                             and math.isfinite(c) for c in vals)):
+            raise ConfigError(f"{key} entry {g!r}: expected x or [x] or [x, y] in metres (finite numbers)")
+        x, y = float(vals[0]), float(vals[1]) if len(vals) == 2 else 0.0
+        check(abs(x) < half, f"{key} x", x, f"|x| < {half:g} m (inside the tank)")
+        if dim == 2:
+            check(y == 0.0, f"{key} y", y, "0 in a 2D case (the x-z section)")
+        else:
+            check(abs(y) <= 0.5 * tank.length, f"{key} y", y, f"|y| <= tank.length / 2 = {0.5 * tank.length:g} m")
+        out.append((x, y))
+    return tuple(out)
+
+
+def resolve_paths(d: dict, base: str | Path) -> dict:
+    """``d`` with a relative ``motion.table`` made absolute against the directory ``base`` (that of the
+    case file it came from), so that the run folder's config.toml names the file wherever it is read."""
+    m = d.get("motion") if isinstance(d, dict) else None
+    if isinstance(m, dict) and isinstance(m.get("table"), str) and m["table"] and not Path(m["table"]).is_absolute():
+        d = copy.deepcopy(d)
+        d["motion"]["table"] = str((Path(base) / m["table"]).resolve())
+    return d
 
 
 def shared_from_dict(d: dict) -> Shared:

@@ -300,3 +300,52 @@ def test_half_full_agrees_with_an_independent_harmonic_polynomial_ritz_method(co
         band = 2 * np.abs(b - a) + 1e-7 * np.abs(b)
         assert np.all(np.abs(fe - b) <= band), (fe, a, b)
     assert lam22[0] == pytest.approx(full.modes.kappa[0] * R, rel=1e-7)
+
+
+def test_motion_force_history_of_the_sine_is_the_sine_history(half_full):
+    """compare.theory.motion_force_history (any motion object of sloshcase.motion) against the
+    closed form of the impulsive start and against the ramped ODE path of force_history."""
+    from sloshcase import motion as sm
+
+    m = half_full.modes
+    t = np.linspace(0.0, 4.0, 801)
+    closed, j0 = th.force_history(m, t, 0.015, 1.0, 0.94)
+    got, j1 = th.motion_force_history(m, t, sm.SineMotion(0.015, 1.0), 0.94)
+    assert np.abs(got - closed).max() < 1e-6 * np.abs(closed).max() and j1 == pytest.approx(j0, rel=1e-12)
+    ramped, _ = th.force_history(m, t, 0.015, 1.0, 0.94, ramp_time=0.7)
+    got, j2 = th.motion_force_history(m, t, sm.SineMotion(0.015, 1.0, ramp_time=0.7), 0.94)
+    assert np.abs(got - ramped).max() < 1e-6 * np.abs(ramped).max() and j2 == 0.0
+
+
+def test_motion_force_history_of_a_table_and_a_phase(half_full, tmp_path):
+    """A table of the crest start A cos(omega t) (h = 5 ms) gives the theory of the phase-pi/2 sine; the
+    start from rest has no impulse.  A heave column is refused (linear sway theory)."""
+    from sloshcase import motion as sm
+
+    m = half_full.modes
+    w = 2 * math.pi * 1.0
+    tt = np.round(np.arange(0.0, 3.0 + 0.0025, 0.005), 12)
+    table = sm.TableMotion(list(tt), list(0.015 * np.cos(w * tt)))
+    t = np.linspace(0.0, 3.0, 601)
+    ref, j_ref = th.motion_force_history(m, t, sm.SineMotion(0.015, 1.0, phase=math.pi / 2), 0.94)
+    got, j = th.motion_force_history(m, t, table, 0.94)
+    assert j_ref == pytest.approx(0.0, abs=1e-12)
+    # the table's start is the spline's v(0) (5e-7 m/s here: its end-interval error), not exactly 0
+    v0 = table.state(0.0)[1]
+    assert abs(v0) < 1e-4 * 0.015 * w
+    assert j == pytest.approx(-0.94 * (m.liquid_mass - m.modal_mass.sum()) * v0, rel=1e-12)
+    # spline acceleration error ~ 3/8 h^2 A w^4 ~ 2e-4 m/s^2 against A w^2 = 0.59 m/s^2
+    assert np.abs(got - ref).max() < 2e-3 * np.abs(ref).max()
+    heave = sm.TableMotion(list(tt), list(0 * tt), list(0.001 * tt))
+    with pytest.raises(ValueError, match="heave"):
+        th.motion_force_history(m, t, heave, 0.94)
+
+
+def test_steady_theory_refuses_a_table(tmp_path):
+    from compare import score
+    from sloshcase.config import ConfigError
+
+    p = tmp_path / "m.csv"
+    p.write_text("t,x\n0,0\n1,0.001\n2,0\n3,0.001\n")
+    with pytest.raises(ConfigError, match="needs a sine of phase 0.*motion_force_history"):
+        score.theory_point({"motion": {"kind": "table", "table": str(p)}, "time": {"t_end": 3.0}}, 1.0)
