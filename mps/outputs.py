@@ -22,8 +22,11 @@ from pathlib import Path
 
 import numpy as np
 
+from sloshcase.config import gauge_points
+
+from .diagnostics.gauges import surface_elevation
 from .io.vtk import write_pvd, write_vtu
-from .physics.kernels import WALL
+from .physics.kernels import FLUID, WALL
 from .step import StepInfo
 
 BUFFER = 1 << 16  # bytes of write buffer of the CSV files
@@ -217,6 +220,32 @@ class ProbesCsv(CsvWriter):
         return f"{step.t:.9g}," + ",".join(f"{v:.9g}" for v in ps) + "\n"
 
 
+class GaugesCsv(CsvWriter):
+    """gauges.csv: t [s], then the free-surface elevation z [m] (tank coordinates: z up from the tank
+    axis) at each output.gauges position, z_0, z_1, ... in the order listed (mps.diagnostics.gauges:
+    top of the connected particle column in a strip of half-width l0, plus l0 / 2; NaN when dry)."""
+
+    name = "gauges.csv"
+
+    def __init__(self, sim):
+        super().__init__(sim)
+        self.gauges = gauge_points(sim.cfg.output.gauges, sim.cfg.tank, sim.cfg.dim)
+        self.active = bool(self.gauges)
+
+    def header(self):
+        return "t," + ",".join(f"z_{k}" for k in range(len(self.gauges))) + "\n"
+
+    def elevations(self, sim, x_tank: float) -> list[float]:
+        h = sim.backend.snapshot(sim.state)
+        fluid = h.ptype == FLUID
+        return surface_elevation(h.pos[fluid], self.gauges, sim.cfg.mps.dx, sim.cfg.dim,
+                                 x_tank - sim.cfg.tank_motion.x0)
+
+    def row(self, sim, step):
+        zs = self.elevations(sim, step.info.x_tank)
+        return f"{step.t:.9g}," + ",".join(f"{v:.9g}" for v in zs) + "\n"
+
+
 class Snapshots(Writer):
     """snapshots/particles_NNNNN.vtu every time.output_interval s (and at t = 0) plus snapshots.pvd,
     when output.vtu is on and the interval is positive."""
@@ -322,4 +351,4 @@ def file_writers(sim) -> list[Writer]:
     """The files of a run folder, in the order they are written after a step.  A new output is a Writer
     subclass added here.  (The loop writes the checkpoint after all of them, so that it holds every
     row and snapshot of its step.)"""
-    return [ForcesCsv(sim), DiagnosticsCsv(sim), ProbesCsv(sim), Snapshots(sim)]
+    return [ForcesCsv(sim), DiagnosticsCsv(sim), ProbesCsv(sim), GaugesCsv(sim), Snapshots(sim)]

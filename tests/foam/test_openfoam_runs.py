@@ -23,6 +23,7 @@ pytestmark = [
     pytest.mark.skipif(openfoam.find() is None, reason="OpenFOAM (interFoam) not found"),
 ]
 ROOT = Path(__file__).resolve().parents[2]
+GAUGES = [[0.0], [0.15], [-0.15]]  # wave gauges (tank coordinates, m): the centre and two mirror points
 
 
 def _run(tmp_path_factory, name, overrides, **kw):
@@ -36,15 +37,15 @@ def _run(tmp_path_factory, name, overrides, **kw):
 def hydrostatic(tmp_path_factory):
     """Hydrostatic 2D coarse run, 1 s, with the smoke test on the same mesh."""
     return _run(tmp_path_factory, "hydro", {"case": "hydrostatic_cylinder_2d", "time": {"t_end": 1.0},
-                                            "foam": {"vtk": False}})
+                                            "foam": {"vtk": False}, "output": {"gauges": GAUGES}})
 
 
 @pytest.fixture(scope="module")
 def sway(tmp_path_factory):
     """Impulsive 1.2 Hz sway, 2D coarse, 0.6 s (smoke test skipped: the hydrostatic fixture passes it on the
     identical mesh)."""
-    return _run(tmp_path_factory, "sway", {"case": "cylinder_sway_2d", "time": {"t_end": 0.6, "output_interval": 0.2}},
-                smoke=False)
+    return _run(tmp_path_factory, "sway", {"case": "cylinder_sway_2d", "time": {"t_end": 0.6, "output_interval": 0.2},
+                                           "output": {"gauges": GAUGES}}, smoke=False)
 
 
 def test_coarse_mesh_passes_checkmesh_and_smoke_test(hydrostatic):
@@ -53,6 +54,32 @@ def test_coarse_mesh_passes_checkmesh_and_smoke_test(hydrostatic):
     smoke = s["smoke_test"]
     assert smoke["passed"] is True
     assert smoke["max_courant"] < 1e-6 and smoke["time_steps"] > 10
+
+
+def test_gauges_read_the_still_level_at_rest(hydrostatic):
+    """gauges.csv of the VOF run (column integral of alpha over the gauge's cells): the still level
+    z = 0 (half full; the castellated mesh puts a cell face on it) within half a cell, every step."""
+    cfg, out, s = hydrostatic
+    path = out / "gauges.csv"
+    assert path.read_text().splitlines()[0] == "t,z_0,z_1,z_2"
+    g = np.loadtxt(path, delimiter=",", skiprows=1)
+    assert g.shape[1] == 4 and len(g) == s["time_steps"] and g[-1, 0] == pytest.approx(1.0)
+    assert np.all(np.abs(g[:, 1:]) <= 0.5 * cfg.cell_size), np.abs(g[:, 1:]).max()
+    assert s["gauges"]["positions_m"] == [[0.0, 0.0], [0.15, 0.0], [-0.15, 0.0]]
+
+
+def test_gauges_move_with_the_tank(sway):
+    """Under sway the gauges are fixed to the tank: the first (antisymmetric) mode lifts one side as it
+    lowers the other, so z(0.15) and z(-0.15) move in opposition and the centre stays near the level."""
+    cfg, out, s = sway
+    g = np.loadtxt(out / "gauges.csv", delimiter=",", skiprows=1)
+    assert np.all(np.isfinite(g)) and g[-1, 0] == pytest.approx(0.6)
+    right, left, centre = g[:, 2], g[:, 3], g[:, 1]
+    swing = np.abs(right - left).max()
+    # measured (10 mm mesh, 0.6 s): swing 52.9 mm, max |z(0.15) + z(-0.15)| 0.084 swing, max |z(0)| 0.071 swing
+    assert swing > 4 * cfg.cell_size
+    assert np.abs(right + left).max() < 0.2 * swing
+    assert np.abs(centre).max() < 0.2 * swing
 
 
 def test_hydrostatic_forces(hydrostatic):
