@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from sloshcase.config import Shared, shared_from_dict
+from sloshcase.rundir import with_kept_table
 
 from .config import ConfigError, load_toml
 
@@ -47,7 +48,7 @@ class Run:
         """[tank], [motion], [fluid], [time] of the run's config.toml, typed (one set of defaults)."""
         if getattr(self, "_case", None) is None:
             try:
-                self._case = shared_from_dict(self.config)
+                self._case = shared_from_dict(with_kept_table(self.config, self.path))
             except ConfigError as e:
                 raise ConfigError(f"{self.path / 'config.toml'}: {e}") from None
         return self._case

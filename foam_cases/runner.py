@@ -140,7 +140,11 @@ def _run(cfg: Config, out: Path, *, smoke: bool | None, argv: list[str], timeout
         casemod.make_mesh(case_dir, mesh)
         version = openfoam.version_from_log(case_dir / "log.gmshToFoam")
         summary["openfoam_version"] = version
-        write_json(out / "provenance.json", provenance(argv, version))
+        prov = provenance(argv, version)
+        kept = rundir.keep_motion_table(cfg.motion, out)
+        if kept:
+            prov["motion_table"] = kept
+        write_json(out / "provenance.json", prov)
 
         if smoke is None:
             smoke = cfg.foam.smoke_test
@@ -302,6 +306,7 @@ def check_resumable(out: Path) -> Config:
     if not (out / "config.toml").is_file():
         raise RunFolderError(f"--resume {out}: no config.toml there (not a foam_cases run folder)")
     cfg = load(out / "config.toml")
+    rundir.check_kept_table(cfg.motion, out)
     case_dir = out / "case"
     if not (case_dir / "log.interFoam").is_file() or not (case_dir / "system" / "controlDict").is_file():
         raise RunFolderError(f"--resume {out}: interFoam never started there (the mesh or the smoke test stopped "

@@ -309,7 +309,11 @@ class Simulation:
         """config.toml and provenance.json before the first step; a resume adds to provenance's 'resumes'."""
         if resume is None:
             (run_dir / "config.toml").write_text(C.to_toml(self.cfg.to_dict()))
-            write_json(run_dir / "provenance.json", provenance(self.backend.describe(), argv))
+            prov = provenance(self.backend.describe(), argv)
+            kept = rundir.keep_motion_table(self.cfg.motion, run_dir)
+            if kept:
+                prov["motion_table"] = kept
+            write_json(run_dir / "provenance.json", prov)
             return
         prov_path = run_dir / "provenance.json"
         prov = json.loads(prov_path.read_text()) if prov_path.exists() else {}
@@ -338,6 +342,10 @@ def resume_run(run_dir: str | Path, backend="cpu", argv=None, progress=None, war
     if not (run_dir / "config.toml").is_file():
         raise RunError(f"--resume {str(run_dir)!r}: no config.toml there (not a run folder)")
     cfg = resolve_config(str(run_dir / "config.toml"))
+    try:
+        rundir.check_kept_table(cfg.motion, run_dir)
+    except rundir.RunFolderError as e:
+        raise RunError(f"cannot resume {run_dir}: {e}") from None
     sim = Simulation(cfg, backend)
     warn = warn or (lambda m: print(f"mps: warning: {m}", file=sys.stderr))
     with rundir.locked(run_dir, warn=warn):  # a second run or resume into this folder is refused

@@ -285,8 +285,12 @@ def shared_from_dict(d: dict) -> Shared:
 
 def load_shared(path: str | Path) -> Shared:
     """The shared sections of a TOML file, or of ``config.toml`` inside a run folder."""
+    from .rundir import with_kept_table
+
     p = Path(path)
-    return shared_from_dict(read_toml(p / "config.toml" if p.is_dir() else p))
+    if p.is_dir():  # a run folder: its own copy of a motion table stands in for a moved original
+        return shared_from_dict(with_kept_table(read_toml(p / "config.toml"), p))
+    return shared_from_dict(read_toml(p))
 
 
 # --------------------------------------------------------------------------- --set

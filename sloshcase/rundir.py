@@ -183,3 +183,55 @@ def _rmdir_quietly(p: Path) -> None:
         p.rmdir()
     except OSError:
         pass
+
+
+# --------------------------------------------------------------------------- motion table
+MOTION_TABLE = "motion_table.csv"
+
+
+def keep_motion_table(motion, run_dir: str | Path) -> dict | None:
+    """A run driven by a motion table (``motion.kind = "table"``) keeps a copy of it in its folder,
+    ``motion_table.csv``, so the run stays traceable (and readable by the judge) if the original moves
+    or changes.  Returns {"source", "copy", "sha256"} for provenance.json; None for a sine."""
+    import hashlib
+
+    if getattr(motion, "kind", "sine") != "table":
+        return None
+    data = Path(motion.table).read_bytes()
+    dest = Path(run_dir) / MOTION_TABLE
+    tmp = dest.with_name(f".{dest.name}.{os.getpid()}.tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, dest)
+    return {"source": str(motion.table), "copy": MOTION_TABLE, "sha256": hashlib.sha256(data).hexdigest()}
+
+
+def with_kept_table(config: dict, run_dir: str | Path) -> dict:
+    """A run folder's configuration dictionary whose ``motion.table`` no longer exists where it was
+    read: pointed at the folder's own copy (``keep_motion_table``) when there is one."""
+    m = config.get("motion") if isinstance(config, dict) else None
+    if not (isinstance(m, dict) and m.get("kind") == "table" and isinstance(m.get("table"), str)):
+        return config
+    copy = Path(run_dir) / MOTION_TABLE
+    if m["table"] and not Path(m["table"]).exists() and copy.is_file():
+        config = {**config, "motion": {**m, "table": str(copy)}}
+    return config
+
+
+def check_kept_table(motion, run_dir: str | Path) -> None:
+    """Before a resume: the motion table must still be the one the run started with (the sha256 in
+    provenance.json); RunFolderError (one line) if it changed."""
+    import hashlib
+
+    if getattr(motion, "kind", "sine") != "table":
+        return
+    try:
+        kept = json.loads((Path(run_dir) / "provenance.json").read_text()).get("motion_table") or {}
+    except (OSError, ValueError):
+        kept = {}
+    if not kept.get("sha256"):
+        return
+    now = hashlib.sha256(Path(motion.table).read_bytes()).hexdigest()
+    if now != kept["sha256"]:
+        raise RunFolderError(f"motion.table = {str(motion.table)!r} changed since this run started (sha256 "
+                             f"{now[:12]}..., the run's copy {MOTION_TABLE} has {kept['sha256'][:12]}...): "
+                             "restore it or start a new run")

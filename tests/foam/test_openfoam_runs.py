@@ -235,3 +235,28 @@ def test_ogrid_smoke_test_fails_on_v1912(tmp_path):
     assert r.returncode == 1 and "smoke test failed" in r.stderr, r.stderr[-2000:]
     assert s["smoke_test"]["passed"] is False and s["smoke_test"]["max_courant"] > 1.0, s["smoke_test"]
     assert not (out / "case" / "log.interFoam").exists()
+
+
+def test_heave_table_run_feels_the_vertical_acceleration(tmp_path):
+    """[motion] kind = "table" with a z column, OpenFOAM only (MPS refuses heave): z = c (1 - cos W t),
+    c = 5 mm, W = 2 pi 2 rad/s, no sway.  A liquid heaved with its tank feels Fz = -W_mesh (1 + z''/g):
+    measured within 0.64 % of the weight after the start transient (t > 0.05 s; the jump of z'' from 0
+    to c W^2 at t = 0 gives a first-step spike).  The run folder keeps the table."""
+    c, W = 0.005, 2 * math.pi * 2.0
+    t = np.linspace(0.0, 0.5, 101)
+    table = tmp_path / "heave.csv"
+    table.write_text("t,x,z\n" + "".join(f"{float(a)!r},0.0,{c * (1 - math.cos(W * a))!r}\n" for a in t))
+    cfg = config.from_dict({"case": "cylinder_sway_2d", "motion": {"kind": "table", "table": str(table)},
+                            "time": {"t_end": 0.5, "output_interval": 0.5}, "foam": {"vtk": False}})
+    out = tmp_path / "run"
+    s = runner.run(cfg, out, argv=["pytest"], log=lambda *_: None, smoke=False)
+    assert s["status"] == "completed" and s["motion"] == "tabulated6DoFMotion"
+    f = results.read_forces_csv(out / "forces.csv")
+    assert f[-1, 0] == pytest.approx(0.5) and np.all(f[:, 1] == 0)
+    weight = s["liquid_weight_mesh_N"] * (1 + cfg.foam.rho_air / cfg.fluid.rho)  # water + air of the mesh
+    expect = -weight * (1 + c * W * W * np.cos(W * f[:, 0]) / cfg.fluid.g)
+    later = f[:, 0] > 0.05
+    assert np.abs(f[later, 4] - expect[later]).max() < 0.015 * weight
+    assert np.abs(f[:, 2]).max() < 1e-4 * weight
+    assert (out / "motion_table.csv").read_bytes() == table.read_bytes()
+    assert json.loads((out / "provenance.json").read_text())["motion_table"]["copy"] == "motion_table.csv"

@@ -37,3 +37,32 @@ def test_mps_run_with_a_table_follows_the_sine(tmp_path):
     assert 0 < da < 1e-3
     assert np.abs(b[:, 2] - a[:, 2]).max() <= m_liquid * da
     assert np.abs(a[:, 2]).max() > 30.0  # the tank did move the liquid (a real sway, not a still run)
+
+
+def test_run_folder_keeps_its_motion_table(tmp_path):
+    """The run folder holds a copy of the table (motion_table.csv, sha256 in provenance.json): the judge
+    reads the run after the original moved, and a resume refuses a table changed since the start."""
+    import hashlib
+    import json
+
+    import pytest
+
+    from compare.runs import load_run
+    from mps.run import RunError, resume_run
+
+    table = tmp_path / "m.csv"
+    t = np.linspace(0.0, 0.1, 11)
+    table.write_text("t,x\n" + "".join(f"{float(a)!r},{0.01 * float(a)!r}\n" for a in t))
+    cfg = resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.03}, "time": {"t_end": 0.03, "output_interval": 0.0},
+                                               "motion": {"kind": "table", "table": str(table)}}])
+    res = run_case(cfg, tmp_path / "run", progress=False)
+    kept = json.loads((res.run_dir / "provenance.json").read_text())["motion_table"]
+    assert (res.run_dir / "motion_table.csv").read_bytes() == table.read_bytes()
+    assert kept == {"source": str(table), "copy": "motion_table.csv",
+                    "sha256": hashlib.sha256(table.read_bytes()).hexdigest()}
+    table.write_text("t,x\n" + "".join(f"{float(a)!r},{0.02 * float(a)!r}\n" for a in t))  # edited since
+    with pytest.raises(RunError, match="changed since this run started"):
+        resume_run(res.run_dir)
+    table.unlink()  # the original is gone: the judge falls back on the run's copy
+    run = load_run(res.run_dir)
+    assert run.case.motion.kind == "table" and run.case.motion.table == str(res.run_dir / "motion_table.csv")
