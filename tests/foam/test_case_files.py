@@ -231,3 +231,14 @@ def test_gauges_need_the_castellated_mesh_and_a_place_inside():
         config.from_dict({"case": "cylinder_sway_2d", "foam": {"mesh": "ogrid"}, "output": {"gauges": [[0.1]]}})
     with pytest.raises(config.ConfigError, match=r"output.gauges x = 0.24.*\|x\| < 0.235"):
         config.from_dict({"case": "cylinder_sway_2d", "output": {"gauges": [[0.24]]}})
+
+
+def test_gauge_columns_in_3d_pick_the_cells_at_the_gauges_y():
+    cfg = config.from_dict({"case": "cylinder_sway", "output": {"gauges": [[0.1, 0.3], [-0.05, -0.2]]}})
+    m = mesh.castellated(cfg.tank.radius, cfg.tank.length, cfg.tank.fill, cfg.cell_size, 3)
+    for col, (xg, yg) in zip(case.gauge_columns(m, cfg.gauges), cfg.gauges):
+        pts = np.array(col["points"])
+        assert np.all(np.abs(pts[:, 0] - xg) <= 0.5 * m.cell_size + 1e-12)
+        hy = cfg.tank.length / round(cfg.tank.length / m.cell_size)  # the cells' extent along the axis
+        assert np.ptp(pts[:, 1]) == 0 and abs(pts[0, 1] - yg) <= 0.5 * hy + 1e-12
+        assert np.all(np.diff(pts[:, 2]) > 0) and sum(col["dz"]) == pytest.approx(pts[-1, 2] - pts[0, 2] + m.cell_size)

@@ -50,3 +50,18 @@ def test_bad_gauges_are_refused(gauges, words):
         resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.03}, "output": {"gauges": gauges}}])
     for w in words:
         assert w in str(e.value)
+
+
+def test_surface_elevation_in_3d_reads_its_own_y_strip():
+    """3D: a gauge at (x, y) sees only the particles within l0 of it in x and in y (a surface tilted
+    along y here, z_s = 0.1 y): within half a spacing; without the y strip (the 2D rule) the gauge at
+    y = -0.05 m would read the top at y = 0.1 m instead, 15 mm off."""
+    l0 = 0.01
+    g = np.arange(-0.1, 0.1 + 1e-9, l0)
+    X, Y, Z = np.meshgrid(g, g, np.arange(-0.1 + 0.5 * l0, 0.06, l0), indexing="ij")
+    keep = Z < 0.1 * Y  # the lattice sites inside the liquid: the top one within l0 below the level
+    pos = np.column_stack([X[keep], Y[keep], Z[keep]])
+    for yg in (-0.05, 0.0, 0.08):
+        z = surface_elevation(pos, [(0.02, yg)], l0, 3)[0]
+        assert abs(z - 0.1 * yg) <= 0.5 * l0 + 1e-12, (yg, z)
+    assert surface_elevation(pos, [(0.02, -0.05)], l0, 2)[0] - 0.1 * -0.05 > l0
