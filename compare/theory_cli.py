@@ -62,6 +62,9 @@ def resolve_case(args) -> dict:
     if args.config:
         cfg = load_toml(args.config)
         tank, motion, fluid = cfg.get("tank", {}), cfg.get("motion", {}), cfg.get("fluid", {})
+        if motion.get("kind") == "table" and (args.amplitude is None or not args.freq):
+            raise ConfigError(f"{args.config}: motion.kind = 'table': the steady force amplitudes are for a sine; "
+                              "give --amplitude and --freq, or use compare.theory.motion_force_history for the table")
         for k in ("shape", "radius", "length", "width", "height", "fill"):
             if k in tank:
                 case[k] = tank[k]

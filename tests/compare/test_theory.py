@@ -349,3 +349,14 @@ def test_steady_theory_refuses_a_table(tmp_path):
     p.write_text("t,x\n0,0\n1,0.001\n2,0\n3,0.001\n")
     with pytest.raises(ConfigError, match="needs a sine of phase 0.*motion_force_history"):
         score.theory_point({"motion": {"kind": "table", "table": str(p)}, "time": {"t_end": 3.0}}, 1.0)
+
+
+def test_cli_refuses_a_table_config_without_a_sine(tmp_path, capsys):
+    (tmp_path / "m.csv").write_text("t,x\n0,0\n1,0.001\n2,0\n3,0.001\n")
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('case = "cylinder_sway_2d"\n[motion]\nkind = "table"\ntable = "m.csv"\n')
+    assert cli_main(["theory", "--config", str(cfg), "--levels", "2", "--modes", "2"]) == 2
+    assert "motion.kind = 'table'" in capsys.readouterr().err
+    assert cli_main(["theory", "--config", str(cfg), "--amplitude", "0.01", "--freq", "1.0", "--levels", "2",
+                     "--modes", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["case"]["amplitude_m"] == 0.01
