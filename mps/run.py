@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 from sloshcase import rundir
 from sloshcase.provenance import provenance as provenance_record
+from sloshcase.config import resolve_paths
 from sloshcase.rundir import write_json
 
 from . import checkpoint as ckpt
@@ -52,14 +53,14 @@ class RunError(RuntimeError):
 def resolve_config(case_or_file: str, overrides: list[dict] = ()) -> C.Config:
     """Case defaults <- TOML file (if a path was given) <- overrides, validated."""
     if case_or_file.endswith(".toml") or os.sep in case_or_file:
-        user = C.read_toml(case_or_file)
+        user = resolve_paths(C.read_toml(case_or_file), Path(case_or_file).parent)
         name = user.get("case")
         if not isinstance(name, str):
             raise C.ConfigError(f"{case_or_file}: missing top-level key 'case' (one of the registered cases)")
     else:
         user, name = {}, case_or_file
     for o in overrides:
-        user = C.merge(user, o)
+        user = C.merge(user, resolve_paths(o, Path.cwd()))  # a --set motion.table path: relative to here
     name = user.get("case", name)
     case = get_case(name)
     d = C.merge(case.defaults, user)
@@ -308,7 +309,11 @@ class Simulation:
         """config.toml and provenance.json before the first step; a resume adds to provenance's 'resumes'."""
         if resume is None:
             (run_dir / "config.toml").write_text(C.to_toml(self.cfg.to_dict()))
-            write_json(run_dir / "provenance.json", provenance(self.backend.describe(), argv))
+            prov = provenance(self.backend.describe(), argv)
+            kept = rundir.keep_motion_table(self.cfg.motion, run_dir)
+            if kept:
+                prov["motion_table"] = kept
+            write_json(run_dir / "provenance.json", prov)
             return
         prov_path = run_dir / "provenance.json"
         prov = json.loads(prov_path.read_text()) if prov_path.exists() else {}
@@ -337,6 +342,10 @@ def resume_run(run_dir: str | Path, backend="cpu", argv=None, progress=None, war
     if not (run_dir / "config.toml").is_file():
         raise RunError(f"--resume {str(run_dir)!r}: no config.toml there (not a run folder)")
     cfg = resolve_config(str(run_dir / "config.toml"))
+    try:
+        rundir.check_kept_table(cfg.motion, run_dir)
+    except rundir.RunFolderError as e:
+        raise RunError(f"cannot resume {run_dir}: {e}") from None
     sim = Simulation(cfg, backend)
     warn = warn or (lambda m: print(f"mps: warning: {m}", file=sys.stderr))
     with rundir.locked(run_dir, warn=warn):  # a second run or resume into this folder is refused
