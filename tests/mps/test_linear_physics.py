@@ -1,8 +1,8 @@
 """Physics regression of the MPS solver against linear theory, on real coarse runs (2D, l0 = 20 mm).
 
-Both tests state what a correct solver must do and fail today: the MPS liquid is too damped and
-too stiff (issue 11; BENCHMARKS.md "Free decay").  They are ``xfail(strict=True)`` with the measured
-numbers in the reason; the day the accuracy work makes one pass, the strict marker turns the pass
+Each test states what a correct solver must do, for the defaults (the paper's scheme with
+collisions) and for issue 11's best option set (``mps.scheme = "corrected_ops"``).  Where a scheme
+fails today the test is ``xfail(strict=True)`` with the measured numbers in the reason; the day the accuracy work makes one pass, the strict marker turns the pass
 into a failure, and the marker must go.  ``raises=AssertionError``: a crash is not an expected fail.
 """
 import math
@@ -23,39 +23,77 @@ def modes():
     return th.cylinder_theory(R, FILL, n_modes=6).modes
 
 
-def _run(overrides):
-    cfg = resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.02}, "time": {"output_interval": 0.0}}, overrides])
+def _run(overrides, scheme="custom"):
+    cfg = resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.02, "scheme": scheme}, "time": {"output_interval": 0.0}},
+                                              overrides])
     res = Simulation(cfg).run(None, progress=False)
     return cfg, res.times, res.forces[:, 0]
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "issue 11: MPS free decay at l0 = 20 mm measured f = 1.334 Hz (+11.4 % from f1 = 1.1973 Hz; first "
-    "four half cycles 1.2505 Hz, +4.4 %) and zeta = 0.078 (VOF 10 mm: -0.6 %, 0.006)"))
-def test_free_decay_frequency_and_damping(modes):
+_DECAY = {}
+
+
+def _free_decay(modes, scheme):
     """`make free-decay` at l0 = 20 mm: 1.0 Hz, 0.5 s ramp, stop at the crest t_s = 2.25 s, free to 8 s
-    (70 s wall).  Linear theory: f1 = 1.1973 Hz, no damping; water's laminar boundary layer gives
-    zeta ~ 0.002 and the VOF reference measures 0.006 (coarse) / 0.005 (medium).  Pass: f within 2 %
-    of f1 (the VOF is within 0.6-1.6 %) and zeta below 0.015 (2.5x the VOF's)."""
-    f, ramp, stop = 1.0, 0.5, 2.0
-    cfg, t, fx = _run({"motion": {"frequency": f, "ramp_time": ramp, "stop_time": stop}, "time": {"t_end": 8.0}})
-    f1 = math.sqrt(modes.kappa[0] * modes.g) / (2 * math.pi)
-    ts = stop_instant(stop, f, ramp)
-    r = metrics.free_decay(t, fx, ts + 0.5 / f1, f1)
-    assert abs(r.frequency / f1 - 1) < 0.02 and r.damping_ratio < 0.015, (r.frequency, f1, r.damping_ratio)
+    (30-70 s wall), once per scheme.  The force is forces.csv's Fx: the reaction sum for eq. (4),
+    the wall-pressure integral plus the pairwise reactions for the corrected gradients (mps.step)."""
+    if scheme not in _DECAY:
+        f, ramp, stop = 1.0, 0.5, 2.0
+        cfg, t, fx = _run({"motion": {"frequency": f, "ramp_time": ramp, "stop_time": stop}, "time": {"t_end": 8.0}},
+                          scheme)
+        f1 = math.sqrt(modes.kappa[0] * modes.g) / (2 * math.pi)
+        _DECAY[scheme] = (metrics.free_decay(t, fx, stop_instant(stop, f, ramp) + 0.5 / f1, f1), f1)
+    return _DECAY[scheme]
 
 
-@pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
-    "issue 11: at A = 1.5 mm, 1.0 Hz, l0 = 20 mm the MPS start impulse is +5.3 % off linear theory and Fx "
-    "(low-passed at 10 f) over 0.05-1 s differs from it by 39 % (l2), 49 % (max); the VOF at 10 mm: "
-    "-0.06 %, 1.9 %, 2.1 % (tests/foam/test_openfoam_runs.py)"))
-def test_small_amplitude_force_follows_linear_theory(modes):
+PAPER = "paper_collision"  # the defaults
+CANDIDATE = "corrected_ops"  # issue 11's best measured set
+
+
+@pytest.mark.parametrize("scheme", [
+    pytest.param(PAPER, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+        "issue 11: the defaults' free decay at l0 = 20 mm measured zeta = 0.078 (VOF 10 mm: 0.006)"))),
+    CANDIDATE,
+])
+def test_free_decay_damping(modes, scheme):
+    """Linear theory has no damping; water's laminar boundary layer gives zeta ~ 0.002 and the VOF
+    reference measures 0.006 (coarse) / 0.005 (medium).  Pass: zeta below 0.015 (issue 11's target
+    at 10 mm, 2.5x the VOF's).  corrected_ops measured 0.0098 here (and 0.0068 at 10 mm)."""
+    r, _ = _free_decay(modes, scheme)
+    assert r.damping_ratio < 0.015, r.damping_ratio
+
+
+@pytest.mark.parametrize("scheme", [
+    pytest.param(PAPER, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+        "issue 11: the defaults' free decay at l0 = 20 mm measured f = 1.334 Hz (+11.4 % from f1 = 1.1973 Hz; "
+        "first four half cycles +4.4 %); VOF 10 mm: -0.6 %"))),
+    pytest.param(CANDIDATE, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+        "issue 11: corrected_ops at l0 = 20 mm measured +2.2 % (+0.86 % at 10 mm, +0.58 % at 7 mm: "
+        "docs/accuracy-search.md); the 2 % bound is met from about 14 mm down"))),
+])
+def test_free_decay_frequency(modes, scheme):
+    """Pass: the free-decay frequency within 2 % of linear theory's f1 = 1.1973 Hz (the VOF is
+    within 0.6-1.6 %)."""
+    r, f1 = _free_decay(modes, scheme)
+    assert abs(r.frequency / f1 - 1) < 0.02, (r.frequency, f1)
+
+
+@pytest.mark.parametrize("scheme", [
+    pytest.param(PAPER, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+        "issue 11: at A = 1.5 mm, 1.0 Hz, l0 = 20 mm the defaults' start impulse is +5.3 % off linear theory and "
+        "Fx (low-passed at 10 f) over 0.05-1 s differs from it by 39 % (l2), 49 % (max); the VOF at 10 mm: "
+        "-0.06 %, 1.9 %, 2.1 % (tests/foam/test_openfoam_runs.py)"))),
+    pytest.param(CANDIDATE, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+        "issue 11: corrected_ops at A = 1.5 mm, 1.0 Hz, l0 = 20 mm: start impulse +3.5 %, l2 29 % over "
+        "0.05-1 s (correlation 0.98, low-passed peak -15 %)"))),
+])
+def test_small_amplitude_force_follows_linear_theory(modes, scheme):
     """The same small-amplitude impulsive start as the OpenFOAM physics test (1.0 Hz, A / R = 0.6 %,
     1 s, 20 s wall): the force must follow undamped linear theory as the VOF does.  Pass: start
     impulse (first 0.05 cycle) within 3 % and Fx, low-passed at 10 f after the first-step spike,
     within 5 % (l2) over 0.05-1 s."""
     f, A = 1.0, 0.0015
-    cfg, t, fx = _run({"motion": {"frequency": f, "amplitude": A}, "time": {"t_end": 1.0}})
+    cfg, t, fx = _run({"motion": {"frequency": f, "amplitude": A}, "time": {"t_end": 1.0}}, scheme)
     span = 0.05 / f
     ts = np.linspace(0.0, span, 2001)
     fts, jump = th.force_history(modes, ts, A, f, length=L)
