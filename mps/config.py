@@ -59,6 +59,7 @@ class MPS:
     gradient: str = "symmetric"  # "symmetric" (eq. 4, the paper) | "difference" | "corrected" | "corrected_stab": scheme lab, issue 11
     shift: str = "none"  # "none" | "fickian" | "ops": particle shifting after the correction (scheme lab)
     shift_coef: float = 0.0  # -, A of the shift dr = -A l0^2 S_i per step (scheme lab); "velocity": dr = -A l0 |u| dt S_i
+    stab_coef: float = 1.0  # -, kappa of corrected_stab's restoring term 2 kappa (P_i - Phat_i) S_i
     shift_scale: str = "constant"  # "constant" (A l0^2 every step) | "velocity" (A l0 |u| dt: no shift where still)
     wall_slip: str = "no_slip"  # "no_slip" (wall particles carry the wall velocity in the viscous term, the paper)
     #                             | "free_slip": the viscous Laplacian leaves wall and dummy neighbours out (no shear stress)
@@ -213,6 +214,7 @@ def validate(cfg: Config) -> None:
     _range(0.0 < m2.collision_distance < 1.0, "mps.collision_distance", m2.collision_distance, "0 < d < 1 (l0)")
     _range(0.0 <= m2.collision_restitution <= 1.0, "mps.collision_restitution", m2.collision_restitution, "0 <= e <= 1")
     _range(0.0 <= m2.skin <= 1.0, "mps.skin", m2.skin, "0 <= skin <= 1 (l0)")
+    _range(0.0 <= m2.stab_coef <= 4.0, "mps.stab_coef", m2.stab_coef, "0 <= kappa <= 4")
     if m2.shift_scale == "velocity":
         _range(0.0 <= m2.shift_coef <= 10.0, "mps.shift_coef", m2.shift_coef, "0 <= A <= 10 with mps.shift_scale = 'velocity'")
     else:

@@ -63,7 +63,7 @@ def step_params(cfg: Config) -> tuple[StepParams, LatticeConstants]:
         restitution=m.collision_restitution, dummy_mode=DUMMY_MODES[m.dummy_pressure],
         volume=m.dx ** m.dim, gradient_mode=GRADIENTS[m.gradient], shift_mode=SHIFTS[m.shift],
         shift_coef=m.shift_coef, free_slip=int(m.wall_slip == "free_slip"),
-        shift_velocity=int(m.shift_scale == "velocity"),
+        shift_velocity=int(m.shift_scale == "velocity"), stab_coef=m.stab_coef,
     )
     return prm, lc
 

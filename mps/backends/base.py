@@ -52,6 +52,7 @@ class StepParams:
     gradient_mode: int = 0  # mps.gradient: bodies.GRADIENTS (0 = eq. (4), the paper)
     shift_mode: int = 0  # mps.shift: bodies.SHIFTS (0 = none, the paper)
     shift_coef: float = 0.0  # mps.shift_coef: A of dr = -A l0^2 S_i
+    stab_coef: float = 1.0  # mps.stab_coef: kappa of corrected_stab's restoring term
     shift_velocity: int = 0  # mps.shift_scale: 1 = dr scales with |u| dt (Skillen et al. 2013)
     free_slip: int = 0  # mps.wall_slip: 1 = free slip (walls and dummies left out of the viscous term)
 

@@ -47,7 +47,7 @@ CORRECTION_FALLBACK_DET = 0.3
 
 _FLOATS = ("dt", "rho", "nu", "g", "re_n", "re_lap", "n0", "lap_scale", "d_over_n0", "fmag0",
            "alpha", "beta", "delta", "beta_wall", "gamma", "coll_d2", "restitution",
-           "dim", "l0", "shift_coef", "fallback_det")
+           "dim", "l0", "shift_coef", "fallback_det", "stab_coef")
 _INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zero
          "gradient",  # GRADIENTS
          "shift",  # SHIFTS
@@ -359,7 +359,8 @@ def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwa
       matrix C_i = [(1/n0) sum_j W r_ij (x) r_ij / r^2]^-1 (Khayyer & Gotoh 2011 JCP 230:3093;
       Duan et al. 2018 IJNME 115:1287), D I where det(D M_i) < ``c.fallback_det``;
     * ``corrected_stab`` (3): the corrected gradient plus the repulsive term
-      2 D/n0 (P_i - Phat_i) S_i, S_i = sum_j W r_ij / r^2, Phat_i = min(P_i, min_j P_j)
+      2 kappa D/n0 (P_i - Phat_i) S_i, S_i = sum_j W r_ij / r^2, Phat_i = min(P_i, min_j P_j),
+      kappa = ``mps.stab_coef`` (1 by default)
       (the CMPS idea of Khayyer & Gotoh 2008, as a lattice-restoring term);
     * ``corrected_pair`` (4): the corrected gradient plus a pair-antisymmetric restoring term
       D/n0 sum_j (Ps_i + Ps_j) W r_ij / r^2 with Ps = min(P, rho g re): of the size of 3's term in
@@ -422,7 +423,7 @@ def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwa
     n0 = c.n0
     if c.gradient >= 2:
         cxx, cxz, czz = corrective_inverse_2d(mxx / n0, mxz / n0, mzz / n0, c.dim, c.fallback_det)
-        stab = 2.0 * c.d_over_n0 * (p[i] - pmin) if c.gradient == 3 else 0.0
+        stab = 2.0 * c.stab_coef * c.d_over_n0 * (p[i] - pmin) if c.gradient == 3 else 0.0
         ax = (cxx * gx + cxz * gz) / n0 + stab * sx
         az = (cxz * gx + czz * gz) / n0 + stab * sz
     else:
