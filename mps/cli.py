@@ -38,6 +38,11 @@ def _report(res) -> int:
     return 0
 
 
+def _estimate_line(line: str) -> None:
+    """The run's size and time estimate (mps.preflight), on stdout before the particles are built."""
+    print(f"mps: {line}", flush=True)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="mps", description="MPS sloshing solver (Tian & Wan 2019 method), CPU and CUDA.")
     sub = p.add_subparsers(dest="cmd", required=True)
@@ -80,13 +85,13 @@ def main(argv: list[str] | None = None) -> int:
         if args.resume is not None:
             shared_cli.refuse_with_resume(args, FLAGS, also={"case": args.case, "--out": args.out, "--force": args.force})
             res = resume_run(args.resume, backend=args.backend, argv=["mps", *argv],
-                             progress=False if args.quiet else None)
+                             progress=False if args.quiet else None, report=_estimate_line)
             return _report(res)
         if args.case is None or args.out is None:
             raise C.ConfigError("mps run needs a CASE and --out DIR (or --resume RUN_DIR)")
         cfg = resolve_config(args.case, _overrides(args))
         res = run_case(cfg, args.out, backend=args.backend, force=args.force, argv=["mps", *argv],
-                       progress=False if args.quiet else None)
+                       progress=False if args.quiet else None, report=_estimate_line)
         return _report(res)
     except (C.ConfigError, RunFolderError) as e:  # bad input, or a run folder in use / not empty
         print(f"mps: error: {e}", file=sys.stderr)

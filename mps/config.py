@@ -56,6 +56,7 @@ class MPS:
     gradient: str = "symmetric"  # "symmetric" (eq. 4, the paper) | "difference" | "corrected" | "corrected_stab": scheme lab, issue 11
     shift: str = "none"  # "none" | "fickian" | "ops": particle shifting after the correction (scheme lab)
     shift_coef: float = 0.0  # -, A of the shift dr = -A l0^2 S_i per step (scheme lab)
+    max_estimated_hours: float = 720.0  # h, refuse a run whose time estimate (mps.preflight) is longer (0 = no limit)
     energy_jump: float = 1.0  # -, stop if the fluid's kinetic energy rises faster than this times
     #                           P_ref = M (g + A omega^2) u_ref over 10 steps (0 = no check; see mps/run.py)
 
@@ -178,6 +179,7 @@ def validate(cfg: Config) -> None:
     _range(m2.shift == "none" or m2.shift_coef > 0.0, "mps.shift_coef", m2.shift_coef, "> 0 when mps.shift is not 'none'")
     _range(m2.dim == 2 or (m2.gradient == "symmetric" and m2.shift == "none"), "mps.gradient", m2.gradient,
            "'symmetric' with mps.dim = 3 (the scheme-lab gradient and shift options are 2D only for now)")
+    _range(m2.max_estimated_hours >= 0.0, "mps.max_estimated_hours", m2.max_estimated_hours, ">= 0 h (0 = no limit)")
     _range(m2.energy_jump >= 0.0, "mps.energy_jump", m2.energy_jump, ">= 0 (0 = no kinetic-energy check)")
     if ini.kind == "column":
         _range(t.shape == "box", "initial.kind", ini.kind, "'column' needs tank.shape = 'box'")

@@ -33,7 +33,7 @@ from sloshcase.rundir import write_json
 
 from . import checkpoint as ckpt
 from . import config as C
-from . import outputs
+from . import outputs, preflight
 from .backends import get_backend
 from .backends.base import DivergenceError, HostParticles
 from .cases import get_case
@@ -330,13 +330,24 @@ class Simulation:
             raise
 
 
-def resume_run(run_dir: str | Path, backend="cpu", argv=None, progress=None, warn=None) -> RunResult:
+def check_size(cfg: C.Config, backend: str = "cpu", report=None) -> "preflight.Estimate":
+    """Estimate particles, memory and time from the geometry (mps.preflight), hand the line to
+    ``report`` and refuse (ConfigError, one line) a run that would not fit, before any particle is built."""
+    est = preflight.estimate(cfg, backend)
+    if report is not None:
+        report(est.line())
+    preflight.check(cfg, est)
+    return est
+
+
+def resume_run(run_dir: str | Path, backend="cpu", argv=None, progress=None, warn=None, report=None) -> RunResult:
     """Continue the run in ``run_dir`` from its newest valid checkpoint (older ones are tried when the
     newest is corrupt or incompatible; each skipped one is reported through ``warn``)."""
     run_dir = Path(run_dir)
     if not (run_dir / "config.toml").is_file():
         raise RunError(f"--resume {str(run_dir)!r}: no config.toml there (not a run folder)")
     cfg = resolve_config(str(run_dir / "config.toml"))
+    check_size(cfg, backend, report)
     sim = Simulation(cfg, backend)
     warn = warn or (lambda m: print(f"mps: warning: {m}", file=sys.stderr))
     with rundir.locked(run_dir, warn=warn):  # a second run or resume into this folder is refused
@@ -349,10 +360,13 @@ def resume_run(run_dir: str | Path, backend="cpu", argv=None, progress=None, war
 
 
 def run_case(cfg: C.Config, out: str | Path | None, backend="cpu", force=False, argv=None, progress=None,
-             warn=None) -> RunResult:
+             warn=None, report=None) -> RunResult:
     """Validate everything, then create the run folder and run (nothing is written on bad input).
     The folder is locked while the run writes it: a second run into it (``--force`` or not) is
-    refused with ``sloshcase.RunFolderLocked``; a stale lock of a dead run is taken over (``warn``)."""
+    refused with ``sloshcase.RunFolderLocked``; a stale lock of a dead run is taken over (``warn``).
+    Before the particles are built, :func:`check_size` estimates the run (the line goes to ``report``)
+    and refuses one that would not fit."""
+    check_size(cfg, backend, report)
     sim = Simulation(cfg, backend)
     if out is None:
         return sim.run(None, argv=argv, progress=progress)
@@ -361,4 +375,4 @@ def run_case(cfg: C.Config, out: str | Path | None, backend="cpu", force=False, 
         return sim.run(run_dir, argv=argv, progress=progress)
 
 
-__all__ = ["Simulation", "RunError", "RunResult", "resolve_config", "run_case", "resume_run", "build_particles", "tank_motion"]
+__all__ = ["Simulation", "RunError", "RunResult", "resolve_config", "run_case", "check_size", "resume_run", "build_particles", "tank_motion"]
