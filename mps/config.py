@@ -36,6 +36,9 @@ class MPS:
     dim: int = 2  # 2 (x-z cross-section) | 3
     dx: float = 0.01  # m, initial particle spacing l0
     dt: float = 0.0  # s, time step; 0 = automatic: 0.05 s/m * l0 (the paper's 5e-4 s at 1 cm)
+    dt_mode: str = "fixed"  # "fixed": every step mps.dt | "adaptive": Courant, viscous and collision limits (mps.step.adaptive_dt)
+    dt_max: float = 0.0  # s, adaptive: largest step; 0 = automatic: 0.1 s/m * l0 (2 x the fixed rule; BENCHMARKS.md)
+    dt_min: float = 0.0  # s, adaptive: a step below this stops the run (flow diverging); 0 = automatic: mps.dt / 100
     courant_max: float = 0.2  # -, dt must satisfy dt <= courant_max * l0 / u_ref (u_ref in the docs)
     re_number: float = 2.1  # l0, effective radius of number density, gradient, divergence, surface
     re_laplacian: float = 3.1  # l0, effective radius of the Laplacian (viscosity and PPE)
@@ -85,6 +88,7 @@ CHOICES = {
     ("mps", "dim"): (2, 3),
     ("mps", "dummy_pressure"): ("hydrostatic", "parent", "zero"),
     ("mps", "dtype"): ("float64", "float32"),
+    ("mps", "dt_mode"): ("fixed", "adaptive"),
     ("mps", "gradient"): ("symmetric", "difference", "corrected", "corrected_stab"),
     ("mps", "shift"): ("none", "fickian", "ops"),
 }
@@ -105,6 +109,21 @@ class Config(CaseConfig):  # case, tank, motion, fluid, time (sloshcase), then t
     def dt(self) -> float:
         """Time step [s]; 0 in the file means 0.05 s/m * l0."""
         return self.mps.dt if self.mps.dt > 0 else 0.05 * self.mps.dx
+
+    @property
+    def adaptive(self) -> bool:
+        return self.mps.dt_mode == "adaptive"
+
+    @property
+    def dt_max(self) -> float:
+        """Largest adaptive step [s]; 0 in the file means 0.1 s/m * l0 (twice the fixed rule: at 4 x the 10 Hz
+        low-passed peak force of the 1.2 Hz cylinder fell 5 %, at 2 x 2.4 %, BENCHMARKS.md)."""
+        return self.mps.dt_max if self.mps.dt_max > 0 else 0.1 * self.mps.dx
+
+    @property
+    def dt_min(self) -> float:
+        """Smallest adaptive step [s] before the run is stopped; 0 in the file means mps.dt / 100."""
+        return self.mps.dt_min if self.mps.dt_min > 0 else 0.01 * self.dt
 
     @property
     def fluid_depth(self) -> float:
@@ -197,6 +216,11 @@ def validate(cfg: Config) -> None:
         if not (isinstance(p, list) and len(p) == 3 and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in p)):
             raise ConfigError(f"output.probes entry {p!r}: expected [x, y, z] in metres")
         _check_probe(cfg, [float(c) for c in p])
+    _range(m2.dt_max >= 0, "mps.dt_max", m2.dt_max, ">= 0 s (0 = automatic)")
+    _range(m2.dt_min >= 0, "mps.dt_min", m2.dt_min, ">= 0 s (0 = automatic)")
+    if cfg.adaptive:
+        _range(cfg.dt_min < cfg.dt_max, "mps.dt_min", cfg.dt_min, f"< mps.dt_max = {cfg.dt_max:g} s")
+        return
     # Time-step stability: particles must not cross more than courant_max * l0 per step.
     limit = m2.courant_max * m2.dx / cfg.velocity_scale
     _range(cfg.dt <= limit, "mps.dt", cfg.dt,

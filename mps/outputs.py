@@ -157,12 +157,18 @@ class ForcesCsv(CsvWriter):
 
 class DiagnosticsCsv(CsvWriter):
     """diagnostics.csv: PPE iterations and residual, kinetic energy [J, whole tank], largest fluid speed
-    [m/s], free-surface count, the wall-pressure integral of the force [N] and neighbour-list builds."""
+    [m/s], free-surface count, the wall-pressure integral of the force [N] and neighbour-list builds;
+    with mps.dt_mode = "adaptive" also dt [s], the step that reached t."""
 
     name = "diagnostics.csv"
 
+    def __init__(self, sim):
+        super().__init__(sim)
+        self.adaptive = sim.cfg.adaptive  # adaptive time step: one more column, dt [s] of the step
+
     def header(self):
-        return "t,step,ppe_iters,ppe_residual,kinetic_energy,max_speed,n_surface,Fx_wp,Fy_wp,Fz_wp,neighbour_builds\n"
+        return ("t,step,ppe_iters,ppe_residual,kinetic_energy,max_speed,n_surface,Fx_wp,Fy_wp,Fz_wp,neighbour_builds"
+                + (",dt\n" if self.adaptive else "\n"))
 
     def row(self, sim, step):
         info, be, st = step.info, sim.backend, sim.state
@@ -170,7 +176,8 @@ class DiagnosticsCsv(CsvWriter):
         ke = be.kinetic_energy(st) * sim.scale
         return (f"{step.t:.9g},{step.number},{info.ppe_iters},{info.ppe_residual:.3e},{ke:.9g},"
                 f"{be.max_fluid_speed(st):.6g},{be.n_surface(st)},"
-                f"{fw[0]:.9g},{fw[1]:.9g},{fw[2]:.9g},{st.n_builds}\n")
+                f"{fw[0]:.9g},{fw[1]:.9g},{fw[2]:.9g},{st.n_builds}"
+                + (f",{info.dt:.9g}\n" if self.adaptive else "\n"))
 
 
 def probe_stencils(cfg, host0) -> list[tuple[np.ndarray, np.ndarray]]:

@@ -39,7 +39,8 @@ from .backends.base import DivergenceError, HostParticles
 from .cases import get_case
 from .guards import CHECK_EVERY, PPE_STALL_STEPS, default_guards, during_step, power_bound  # noqa: F401 (re-exported)
 from .physics.kernels import DUMMY, FLUID, WALL
-from .step import advance, initial_velocity, step_params, tank_motion
+from .step import (adaptive_dt, adaptive_steps_bound, advance, initial_velocity, last_steps, step_params, tank_motion,
+                   with_dt)
 
 
 class RunError(RuntimeError):
@@ -166,6 +167,7 @@ class Simulation:
         self.state = self.backend.create(self.host0, self.prm)
         self.t = 0.0
         self.step_no = 0
+        self.dt_stats = {"min": math.inf, "max": 0.0, "limits": {}}  # adaptive: steps taken in this call
 
     @property
     def liquid_mass(self) -> float:
@@ -202,6 +204,8 @@ class Simulation:
         cfg = self.cfg
         t_end = cfg.time.t_end if t_end is None else t_end
         n_steps = int(math.floor(t_end / self.prm.dt + 1e-9))
+        if cfg.adaptive:  # steps until t reaches t_end; n_steps only sizes the progress bar
+            n_steps = adaptive_steps_bound(cfg, t_end)
         summary = self._summary(t_end, resume)
         iters = [] if resume is None else [int(i) for i in resume.ppe_iters]  # PPE iterations of every step
         history = outputs.ForceHistory(cfg.output.force_every)
@@ -229,14 +233,14 @@ class Simulation:
         status, message = "completed", ""
         with _StopRequest() as stop:
             try:
-                while self.step_no < n_steps:
-                    step = self._step(iters)
+                while self._more(n_steps, t_end):
+                    step = self._step(iters, t_end)
                     for g in guards:
                         g.check(self, step)
                     for w in writers:
                         if w.due(step.number, step.t):
                             w.write(self, step)
-                    if stop.signal is not None and self.step_no < n_steps:
+                    if stop.signal is not None and self._more(n_steps, t_end):
                         if run_dir is not None:
                             save_checkpoint()
                         raise KeyboardInterrupt(f"{stop.signal}")
@@ -260,8 +264,31 @@ class Simulation:
             raise RunError(message)
         return res
 
-    def _step(self, iters: list) -> outputs.Step:
+    def _more(self, n_steps: int, t_end: float) -> bool:
+        """Whether the loop takes another step: fixed dt, until n_steps; adaptive, until t_end."""
+        if self.cfg.adaptive:
+            return t_end - self.t > 1e-9 * self.cfg.dt_min
+        return self.step_no < n_steps
+
+    def _choose_dt(self, t_end: float) -> None:
+        """Adaptive time step (mps.step.adaptive_dt) from the state at self.t, set on the backend;
+        a step below mps.dt_min (other than the last one, clipped to t_end) stops the run."""
+        u = self.backend.max_fluid_speed(self.state)
+        dt, limit = adaptive_dt(self.cfg, u, self.t)
+        if dt < self.cfg.dt_min:
+            raise RunError(f"adaptive time step {dt:.3g} s ({limit} limit, fluid speed {u:.3g} m/s) below "
+                           f"mps.dt_min = {self.cfg.dt_min:.3g} s at step {self.step_no + 1}, t = {self.t:.6g} s: "
+                           f"the flow is diverging (or lower mps.dt_min)")
+        dt = last_steps(dt, t_end - self.t)
+        self.backend.set_params(self.state, with_dt(self.prm, dt))
+        s = self.dt_stats
+        s["min"], s["max"] = min(s["min"], dt), max(s["max"], dt)
+        s["limits"][limit] = s["limits"].get(limit, 0) + 1
+
+    def _step(self, iters: list, t_end: float) -> outputs.Step:
         """Advance by one dt; the backend's own divergence test is worded like the guards'."""
+        if self.cfg.adaptive:
+            self._choose_dt(t_end)
         try:
             info = advance(self.backend, self.state, self.cfg, self.t)
         except DivergenceError as e:
@@ -276,7 +303,8 @@ class Simulation:
         cfg, lat = self.cfg, self.lattice
         summary = {
             "solver": "mps", "case": cfg.case, "dim": cfg.dim, "backend": self.backend.name,
-            "dtype": str(self.backend.dtype), "particles": self.counts, "l0_m": cfg.mps.dx, "dt_s": self.prm.dt,
+            "dtype": str(self.backend.dtype), "particles": self.counts, "l0_m": cfg.mps.dx,
+            "dt_mode": cfg.mps.dt_mode, "dt_s": None if cfg.adaptive else self.prm.dt,  # adaptive: diagnostics.csv's dt
             "t_end_s": t_end, "force_scaling": (f"2D: per-metre force x tank.length = {cfg.tank.length:g} m"
                                                 if cfg.dim == 2 else "3D: whole tank"),
             "liquid_mass_kg": self.liquid_mass,
@@ -301,6 +329,10 @@ class Simulation:
             "ppe_iterations_mean": float(it.mean()), "ppe_iterations_max": int(it.max()),
             "neighbour_list_builds": int(self.state.n_builds),
         })
+        if self.cfg.adaptive and done:
+            summary["adaptive_dt"] = {"dt_min_s": self.dt_stats["min"], "dt_max_s": self.dt_stats["max"],
+                                      "dt_mean_s": (self.t - summary.get("resumed_from", {}).get("t_s", 0.0)) / done,
+                                      "steps_by_limit": self.dt_stats["limits"]}
         if resume is not None:
             summary["wall_time_note"] = f"wall time and speed of the resumed part only ({done} steps)"
 

@@ -39,6 +39,8 @@ folder for the cross-check).  The viscous and collision terms are pairwise as wr
 """
 from __future__ import annotations
 
+import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -76,6 +78,7 @@ class StepInfo:
     force_wall_pressure: np.ndarray  # (3,) direct wall-pressure integral
     ppe_iters: int
     ppe_residual: float
+    dt: float = 0.0  # s, the step just taken
 
 
 def tank_motion(cfg: Config, t: float) -> tuple[float, float, float]:
@@ -107,7 +110,7 @@ def advance(backend, st, cfg: Config, t: float) -> StepInfo:
     f, fw = backend.tank_force(st)  # 9
     if not reaction_force_exact(prm):
         f = fw  # the reaction sum needs an antisymmetric gradient: report the wall-pressure integral
-    return StepInfo(t=t1, x_tank=x, force=f, force_wall_pressure=fw, ppe_iters=iters, ppe_residual=res)
+    return StepInfo(t=t1, x_tank=x, force=f, force_wall_pressure=fw, ppe_iters=iters, ppe_residual=res, dt=prm.dt)
 
 
 def reaction_force_exact(prm: StepParams) -> bool:
@@ -125,3 +128,56 @@ def stable_dt(cfg: Config) -> float:
     return cfg.mps.courant_max * cfg.mps.dx / cfg.velocity_scale
 
 
+# ----------------------------------------------------------------------------- adaptive time step
+#: explicit viscous limit dt <= VISCOUS_LIMIT l0^2 / nu (the Laplacian of eq. 5 on the lattice)
+VISCOUS_LIMIT = 0.125
+
+
+def adaptive_dt(cfg: Config, u_fluid: float, t: float) -> tuple[float, str]:
+    """The step from t (mps.dt_mode = "adaptive") and the name of the limit that sets it:
+
+    * courant: dt <= courant_max l0 / u, u = max(largest fluid speed, tank speed at t) [m/s];
+    * viscous: dt <= 0.125 l0^2 / nu (never binding for water at these spacings);
+    * collision (with mps.collision): a pair approaching head-on at 2 u must not cross the collision
+      distance in one step, dt <= collision_distance l0 / (2 u);
+    * dt_max: mps.dt_max.
+
+    dt depends only on the state at t (no history), so a run resumed from a checkpoint takes the
+    same steps as the uninterrupted one.
+    """
+    m = cfg.mps
+    u = max(float(u_fluid), abs(tank_motion(cfg, t)[1]), 1e-12)
+    limits = {"courant": m.courant_max * m.dx / u, "viscous": VISCOUS_LIMIT * m.dx ** 2 / cfg.fluid.nu,
+              "dt_max": cfg.dt_max}
+    if m.collision:
+        limits["collision"] = m.collision_distance * m.dx / (2.0 * u)
+    name = min(limits, key=limits.get)
+    return limits[name], name
+
+
+def last_steps(dt: float, remaining: float) -> float:
+    """dt clipped so that the run ends exactly at t_end without a sliver of a step: the remaining
+    time in one step if it fits, in two equal ones if it fits in two."""
+    if remaining <= dt * (1.0 + 1e-9):
+        return remaining
+    if remaining < 2.0 * dt:
+        return 0.5 * remaining
+    return dt
+
+
+def with_dt(prm0: StepParams, dt: float) -> StepParams:
+    """The step parameters for a step of ``dt`` (the adaptive time step; ``prm0`` holds the fixed
+    rule's dt).  What depends on dt follows through ``c.dt`` and ``prm.dt``: the explicit stages
+    (u* = u + dt a, r* = r + dt u*), the PPE source (rho/dt div u*, rho/dt^2 (n - n0)/n0), the
+    correction (dt/rho grad P) and the collision impulse's share of the tank force (rho V0 du / dt).
+    The collision itself acts on velocities (no dt).  The shift (mps.shift) is a displacement per
+    step, A l0^2 S_i: its coefficient is scaled by dt / dt0 so that its rate per unit time is the
+    fixed-step run's (its cap, 0.05 l0 per step, stays per step)."""
+    if dt == prm0.dt:
+        return prm0
+    return dataclasses.replace(prm0, dt=dt, shift_coef=prm0.shift_coef * (dt / prm0.dt))
+
+
+def adaptive_steps_bound(cfg: Config, t_end: float) -> int:
+    """Fewest steps an adaptive run to t_end can take (all at mps.dt_max)."""
+    return int(math.ceil(t_end / cfg.dt_max - 1e-9))

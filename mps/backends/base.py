@@ -90,6 +90,14 @@ class Backend:
     def describe(self) -> dict:
         return {"backend": self.name, "dtype": str(self.dtype)}
 
+    def set_params(self, st, prm: StepParams) -> None:
+        """Step parameters for the next steps (the adaptive time step changes dt between steps,
+        mps.step.with_dt): the state's ``prm`` and the stages' constants ``c`` follow."""
+        from .bodies import consts
+
+        st.prm = prm
+        st.c = consts(prm)
+
     # stages (see mps.step for their order) ---------------------------------------------
     def move_walls(self, st, x_tank, v_tank): ...
     def ensure_neighbours(self, st, force: bool = False): ...

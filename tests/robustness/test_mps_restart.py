@@ -38,9 +38,9 @@ def straight(tmp_path_factory):
     return out
 
 
-def _interrupt(out: Path) -> subprocess.CompletedProcess:
+def _interrupt(out: Path, args=ARGS) -> subprocess.CompletedProcess:
     """Start run B, send SIGTERM once its first checkpoint is on disk, return the finished process."""
-    proc = subprocess.Popen([sys.executable, "-m", "mps", "run", *ARGS, "--out", str(out), "--quiet"],
+    proc = subprocess.Popen([sys.executable, "-m", "mps", "run", *args, "--out", str(out), "--quiet"],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     t0 = time.monotonic()
     while not ckpt.list_checkpoints(out):
@@ -157,3 +157,38 @@ def test_two_identical_cpu_runs_give_identical_files(straight, tmp_path):
         with np.load(a) as za, np.load(b) as zb:
             for k in ("pos", "vel", "p", "pos_at_list"):
                 assert np.array_equal(za[k], zb[k]), (a.name, k)
+
+
+# -- the adaptive time step (issue 12): dt is a function of the state at each step, so a resumed run
+# takes the same steps; 1.2 Hz at dx = 0.03 m sets dt from the Courant limit for part of the run
+ADAPTIVE = [*ARGS, "--set", 'mps.dt_mode="adaptive"', "--set", "mps.dt_max=0.006"]  # 4 x the fixed 1.5 ms
+
+
+@pytest.fixture(scope="module")
+def straight_adaptive(tmp_path_factory):
+    out = tmp_path_factory.mktemp("straight_adaptive") / "A"
+    p = mps("run", *ADAPTIVE, "--out", str(out), "--quiet")
+    assert p.returncode == 0, p.stderr
+    return out
+
+
+def test_adaptive_dt_sigterm_then_resume_reproduces_the_uninterrupted_run(straight_adaptive, tmp_path):
+    a = json.loads((straight_adaptive / "summary.json").read_text())
+    dts = np.loadtxt(straight_adaptive / "diagnostics.csv", delimiter=",", skiprows=1, usecols=-1)
+    assert len(dts) == a["steps"] and len(set(np.round(dts, 12))) > 2  # dt did change during the run
+    assert abs(a["t_reached_s"] - 3.0) < 1e-12
+    out = tmp_path / "B"
+    p = _interrupt(out, ADAPTIVE)
+    assert p.returncode == 130, p.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "interrupted" and 0 < s["steps"] < a["steps"]
+    r = mps("run", "--resume", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    for name in FILES:
+        assert (out / name).read_bytes() == (straight_adaptive / name).read_bytes(), name
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "completed" and s["steps"] == a["steps"] and s["t_reached_s"] == a["t_reached_s"]
+    newest = ckpt.list_checkpoints(out)[-1]
+    with np.load(newest) as zb, np.load(ckpt.list_checkpoints(straight_adaptive)[-1]) as za:
+        for k in ("pos", "vel", "p", "pos_at_list"):
+            assert np.array_equal(za[k], zb[k]), k
