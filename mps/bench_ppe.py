@@ -38,10 +38,11 @@ CASES = {
 }
 
 
-def capture(case: str, t0: float, steps: int):
-    """Advance ``case`` to t0, then return the PPE systems of the next ``steps`` steps."""
-    name, over = CASES[case]
-    cfg = resolve_config(name, [over, {"time": {"output_interval": 0.0}}])
+def capture(case: str, t0: float, steps: int, over: dict | None = None):
+    """Advance ``case`` to t0, then return the PPE systems of the next ``steps`` steps (``over``:
+    more overrides, e.g. another spacing)."""
+    name, base = CASES[case]
+    cfg = resolve_config(name, [base, over or {}, {"time": {"output_interval": 0.0}}])
     sim = Simulation(cfg)
     be, st = sim.backend, sim.state
     while sim.t < t0:

@@ -13,7 +13,7 @@ import hashlib
 import json
 import os
 import zipfile
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
@@ -37,6 +37,7 @@ class Checkpoint:
     host: HostParticles
     pos_at_list: np.ndarray
     ppe_iters: np.ndarray
+    solver: dict = field(default_factory=dict)  # the PPE solver's own arrays (Backend.solver_state), "solver_*" in the file
 
     @property
     def t(self) -> float:
@@ -52,12 +53,15 @@ def config_hash(config_toml: str) -> str:
     return hashlib.sha256(config_toml.encode()).hexdigest()
 
 
-def save(run_dir: Path, host: HostParticles, pos_at_list: np.ndarray, ppe_iters, header: dict, keep: int = KEEP) -> Path:
-    """Write ``ckpt_<step>.npz`` via a temporary file + os.replace, then delete all but the newest ``keep``."""
+def save(run_dir: Path, host: HostParticles, pos_at_list: np.ndarray, ppe_iters, header: dict, keep: int = KEEP,
+         solver: dict | None = None) -> Path:
+    """Write ``ckpt_<step>.npz`` via a temporary file + os.replace, then delete all but the newest ``keep``.
+    ``solver``: arrays of the PPE solver's state (the AMG set-up's matrix), stored as ``solver_<name>``."""
     d = Path(run_dir) / DIRNAME
     d.mkdir(exist_ok=True)
     hdr = {"format_version": FORMAT_VERSION, **header, "n_particles": int(host.size), "dtype": str(host.pos.dtype)}
     arrays = {name: getattr(host, name) for name in _ARRAYS}
+    arrays.update({f"solver_{k}": np.asarray(v) for k, v in (solver or {}).items()})
     final = d / f"ckpt_{int(header['step']):09d}.npz"
     tmp = d / (final.name + ".tmp")
     with open(tmp, "wb") as fh:
@@ -105,7 +109,8 @@ def load(path: Path, cfg_hash: str, n_particles: int, dtype) -> Checkpoint:
         if not np.all(np.isfinite(data[k])):
             raise CheckpointError(f"checkpoint {path.name}: non-finite values in '{k}'")
     host = HostParticles(**{k: data[k] for k in _ARRAYS})
-    return Checkpoint(path, hdr, host, data["pos_at_list"], data["ppe_iters"])
+    solver = {k[len("solver_"):]: v for k, v in data.items() if k.startswith("solver_")}
+    return Checkpoint(path, hdr, host, data["pos_at_list"], data["ppe_iters"], solver)
 
 
 def latest_valid(run_dir: Path, cfg_hash: str, n_particles: int, dtype, warn=print) -> Checkpoint:

@@ -51,6 +51,8 @@ class MPS:
     dummy_pressure: str = "hydrostatic"  # "hydrostatic" | "parent" | "zero": pressure given to dummies
     ppe_rtol: float = 1.0e-8  # -, relative residual of the PPE solve
     ppe_maxiter: int = 5000  # -, iteration limit of the PPE solve
+    ppe_solver: str = "pcg_jacobi"  # "pcg_jacobi" | "amg": CG preconditioned by smoothed-aggregation AMG (PyAMG; CPU only)
+    amg_reuse: int = 10  # steps, "amg": the hierarchy is rebuilt every amg_reuse solves (1 = every step)
     collision: bool = True  # particle collision model (Lee et al. 2011); off = the paper's scheme alone
     collision_distance: float = 0.8  # l0, pairs closer than this collide (0.5 let 1.2 Hz splashes through the wall)
     collision_restitution: float = 0.2  # -, coefficient of restitution of the collision model
@@ -89,6 +91,7 @@ CHOICES = {
     ("mps", "dummy_pressure"): ("hydrostatic", "parent", "zero"),
     ("mps", "dtype"): ("float64", "float32"),
     ("mps", "dt_mode"): ("fixed", "adaptive"),
+    ("mps", "ppe_solver"): ("pcg_jacobi", "amg"),
     ("mps", "gradient"): ("symmetric", "difference", "corrected", "corrected_stab"),
     ("mps", "shift"): ("none", "fickian", "ops"),
 }
@@ -191,6 +194,7 @@ def validate(cfg: Config) -> None:
            f">= {need} (wall + dummies must cover the largest effective radius)")
     _range(0.0 < m2.ppe_rtol < 1.0, "mps.ppe_rtol", m2.ppe_rtol, "0 < rtol < 1")
     _range(m2.ppe_maxiter >= 1, "mps.ppe_maxiter", m2.ppe_maxiter, ">= 1")
+    _range(m2.amg_reuse >= 1, "mps.amg_reuse", m2.amg_reuse, ">= 1 step")
     _range(0.0 < m2.collision_distance < 1.0, "mps.collision_distance", m2.collision_distance, "0 < d < 1 (l0)")
     _range(0.0 <= m2.collision_restitution <= 1.0, "mps.collision_restitution", m2.collision_restitution, "0 <= e <= 1")
     _range(0.0 <= m2.skin <= 1.0, "mps.skin", m2.skin, "0 <= skin <= 1 (l0)")

@@ -161,6 +161,7 @@ class Simulation:
         self.cfg = cfg
         self.backend = get_backend(backend, cfg.mps.dtype)
         self.prm, self.lattice = step_params(cfg)
+        self.backend.check_params(self.prm)
         self.host0, self.layout = build_particles(cfg)
         self.counts = particle_counts(self.host0)
         self.scale = cfg.tank.length if cfg.dim == 2 else 1.0  # 2D: per metre -> whole tank
@@ -186,14 +187,18 @@ class Simulation:
         the checkpoint positions (still within skin / 2 of every pair, so correct, but not bit-identical)."""
         self.state = self.backend.restore(ck.host, self.prm, ck.pos_at_list, int(ck.header["neighbour_builds"]),
                                           self.state.box)
+        self.backend.restore_solver(self.state, ck.solver, ck.header.get("solver", {}))
         self.t = ck.t
         self.step_no = ck.step
 
     def write_checkpoint(self, run_dir: Path, iters, sched: dict) -> Path:
         host = self.backend.snapshot(self.state)
+        solver, solver_header = self.backend.solver_state(self.state)
         header = {"step": self.step_no, "t": self.t, "config_hash": self.config_hash(), "case": self.cfg.case,
                   "backend": self.backend.name, "neighbour_builds": int(self.state.n_builds), **sched}
-        return ckpt.save(run_dir, host, self.backend.list_positions(self.state), iters, header)
+        if solver_header:
+            header["solver"] = solver_header
+        return ckpt.save(run_dir, host, self.backend.list_positions(self.state), iters, header, solver=solver)
 
     # -- the loop ------------------------------------------------------------------------
     def run(self, run_dir: Path | None = None, argv=None, t_end: float | None = None, progress=None,

@@ -45,7 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .backends.base import StepParams
+from .backends.base import PPE_SOLVERS, StepParams
 from .config import Config
 from .backends.bodies import GRADIENTS, SHIFTS
 from .physics import motion
@@ -65,7 +65,7 @@ def step_params(cfg: Config) -> tuple[StepParams, LatticeConstants]:
         ppe_maxiter=m.ppe_maxiter, collision=m.collision, collision_dist=m.collision_distance * m.dx,
         restitution=m.collision_restitution, dummy_mode=DUMMY_MODES[m.dummy_pressure],
         volume=m.dx ** m.dim, gradient_mode=GRADIENTS[m.gradient], shift_mode=SHIFTS[m.shift],
-        shift_coef=m.shift_coef,
+        shift_coef=m.shift_coef, ppe_solver=PPE_SOLVERS[m.ppe_solver], amg_reuse=m.amg_reuse,
     )
     return prm, lc
 

@@ -52,6 +52,12 @@ class StepParams:
     gradient_mode: int = 0  # mps.gradient: bodies.GRADIENTS (0 = eq. (4), the paper)
     shift_mode: int = 0  # mps.shift: bodies.SHIFTS (0 = none, the paper)
     shift_coef: float = 0.0  # mps.shift_coef: A of dr = -A l0^2 S_i
+    ppe_solver: int = 0  # mps.ppe_solver: PPE_SOLVERS (0 = Jacobi-PCG, 1 = AMG-preconditioned CG, CPU only)
+    amg_reuse: int = 10  # mps.amg_reuse: solves between AMG set-ups
+
+
+#: mps.ppe_solver -> StepParams.ppe_solver
+PPE_SOLVERS = {"pcg_jacobi": 0, "amg": 1}
 
 
 @dataclass
@@ -90,6 +96,10 @@ class Backend:
     def describe(self) -> dict:
         return {"backend": self.name, "dtype": str(self.dtype)}
 
+    def check_params(self, prm: StepParams) -> None:
+        """Raise BackendError (one line) for options this backend does not run; called before the
+        particles are built."""
+
     def set_params(self, st, prm: StepParams) -> None:
         """Step parameters for the next steps (the adaptive time step changes dt between steps,
         mps.step.with_dt): the state's ``prm`` and the stages' constants ``c`` follow."""
@@ -126,6 +136,14 @@ class Backend:
         raise NotImplementedError
 
     # checkpoint state ------------------------------------------------------------------
+    def solver_state(self, st) -> tuple[dict, dict]:
+        """(arrays, header entries) a checkpoint must hold to continue the PPE solver's own state
+        bit for bit (the AMG set-up); none for a stateless solver."""
+        return {}, {}
+
+    def restore_solver(self, st, arrays: dict, header: dict) -> None:
+        """Continue the PPE solver's state from :meth:`solver_state`'s output."""
+
     def list_positions(self, st) -> np.ndarray:
         """(N, 3) positions the current neighbour list was built from, in the original particle
         order: what a checkpoint stores so that a resumed run rebuilds the same list."""

@@ -7,7 +7,7 @@ import numpy as np
 
 from . import cpu_kernels as K
 from .bodies import consts
-from .base import Backend, DivergenceError, HostParticles, StepParams
+from .base import PPE_SOLVERS, Backend, DivergenceError, HostParticles, StepParams
 
 
 class CPUState:
@@ -42,8 +42,56 @@ class CPUState:
         self.vals = None
         self.fluid = self.ptype == 0
         self.n_builds = 0
+        self.amg = None  # mps.ppe_solver = "amg": the preconditioner (one V-cycle) of the last set-up
+        self.amg_source = None  # (diag, vals, ptr, idx) of the matrix it was set up from (checkpoints)
+        self.amg_age = 0  # solves since that set-up
         lo, hi = self.pos.min(axis=0), self.pos.max(axis=0)
         self.box = (lo, hi, float(np.max(hi - lo)))  # initial extent: particles far outside = diverged
+
+
+_BLAS = []
+
+
+def _one_blas_thread():
+    """A context limiting OpenBLAS (numpy's and scipy's) to one thread: threadpoolctl's controller,
+    made once; a null context where threadpoolctl is missing."""
+    if not _BLAS:
+        try:
+            from threadpoolctl import ThreadpoolController
+
+            _BLAS.append(ThreadpoolController())
+        except ImportError:
+            _BLAS.append(None)
+    if _BLAS[0] is None:
+        import contextlib
+
+        return contextlib.nullcontext()
+    return _BLAS[0].limit(limits=1, user_api="blas")
+
+
+class _VCycle:
+    """One V-cycle of a PyAMG hierarchy from x = 0, as ``ml.aspreconditioner(cycle="V")`` computes it
+    (symmetric Gauss-Seidel pre- and post-smoothing, pseudo-inverse on the coarsest level) but without
+    its norms: those are BLAS calls, which OpenBLAS spreads over threads that then spin against the
+    numba thread (a 10x slowdown on a loaded 2-core machine, measured)."""
+
+    def __init__(self, ml):
+        self.levels = ml.levels
+        self.coarse = ml.coarse_solver
+
+    def __call__(self, b):
+        return self._cycle(0, np.asarray(b, dtype=np.float64))
+
+    def _cycle(self, k, b):
+        lv = self.levels[k]
+        if k == len(self.levels) - 1:
+            return np.asarray(self.coarse(lv.A, b)).reshape(b.shape)
+        x = np.zeros_like(b)
+        lv.presmoother(lv.A, x, b)
+        r = b - lv.A @ x
+        x += lv.P @ self._cycle(k + 1, lv.R @ r)
+        lv.postsmoother(lv.A, x, b)
+        return x
 
 
 class CPUBackend(Backend):
@@ -108,10 +156,43 @@ class CPUBackend(Backend):
         x = st.p.astype(np.float64)
         x[st.diag == 1.0] = 0.0
         f64 = np.float64  # the PPE is solved in float64 (no copy when the run is float64)
-        it, res = K.pcg(st.diag.astype(f64, copy=False), st.vals.astype(f64, copy=False), st.ptr, st.idx,
-                        st.rhs.astype(f64, copy=False), x, st.prm.ppe_rtol, st.prm.ppe_maxiter)
+        diag, vals, rhs = st.diag.astype(f64, copy=False), st.vals.astype(f64, copy=False), st.rhs.astype(f64, copy=False)
+        if st.prm.ppe_solver == PPE_SOLVERS["amg"]:
+            if st.amg is None or st.amg_age >= st.prm.amg_reuse:
+                self._amg_setup(st, diag.copy(), vals.copy(), st.ptr, st.idx)
+            st.amg_age += 1
+            it, res = K.pcg_preconditioned(diag, vals, st.ptr, st.idx, rhs, x, st.prm.ppe_rtol, st.prm.ppe_maxiter,
+                                           st.amg)
+        else:
+            it, res = K.pcg(diag, vals, st.ptr, st.idx, rhs, x, st.prm.ppe_rtol, st.prm.ppe_maxiter)
         st.p[:] = x
         return int(it), float(res)
+
+    @staticmethod
+    def _amg_setup(st, diag, vals, ptr, idx):
+        """Smoothed-aggregation AMG hierarchy (PyAMG) of the current PPE matrix, used as the
+        preconditioner of CG for the next mps.amg_reuse solves: later matrices differ (values every
+        step, pattern at each neighbour-list rebuild), the V-cycle stays a symmetric positive
+        preconditioner of the same size, so CG still stops at mps.ppe_rtol of the current system;
+        only the iteration count pays for the age.  PyAMG's spectral-radius estimate starts from a
+        random vector: the global numpy seed is fixed around the set-up (and restored), so runs and
+        resumes are bit-reproducible."""
+        import pyamg
+        import scipy.sparse as sp
+
+        indptr, indices, data = K.csr_with_diagonal(diag, vals, ptr, idx)
+        A = sp.csr_matrix((data, indices, indptr), shape=(diag.shape[0],) * 2)
+        A.sort_indices()  # the neighbour rows come in cell order
+        saved = np.random.get_state()
+        np.random.seed(12)
+        try:
+            with _one_blas_thread():  # the set-up's vector operations are BLAS calls (see _VCycle)
+                ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric")
+        finally:
+            np.random.set_state(saved)
+        st.amg = _VCycle(ml)
+        st.amg_source = (diag, vals, ptr, idx)
+        st.amg_age = 0
 
     def finish_pressure(self, st, a_tank):
         K.finish_pressure(st.p, st.ptype, st.surf, st.parent, st.pos, st.c, float(a_tank))
@@ -148,6 +229,19 @@ class CPUBackend(Backend):
         return float(np.sqrt(np.max(np.sum(v.astype(np.float64) ** 2, axis=1)))) if v.size else 0.0
 
     # -- checkpoint state ----------------------------------------------------------------
+    def solver_state(self, st):
+        """The AMG set-up's source matrix and age (mps.ppe_solver = "amg"), so that a resumed run
+        rebuilds the same hierarchy and rebuilds it again at the same step (bit-identical)."""
+        if st.amg_source is None:
+            return {}, {}
+        diag, vals, ptr, idx = st.amg_source
+        return {"amg_diag": diag, "amg_vals": vals, "amg_ptr": ptr, "amg_idx": idx}, {"amg_age": int(st.amg_age)}
+
+    def restore_solver(self, st, arrays, header):
+        if "amg_diag" in arrays:
+            self._amg_setup(st, arrays["amg_diag"], arrays["amg_vals"], arrays["amg_ptr"], arrays["amg_idx"])
+            st.amg_age = int(header["amg_age"])
+
     def list_positions(self, st) -> np.ndarray:
         return st.pos_at_list.copy()
 

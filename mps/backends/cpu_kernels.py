@@ -275,3 +275,72 @@ def pcg(diag, vals, ptr, idx, b, x, rtol, maxiter):
         res = math.sqrt(_dot(r, r)) / bnorm
         it += 1
     return it, res
+
+
+@njit(cache=True)
+def csr_with_diagonal(diag, vals, ptr, idx):
+    """The PPE matrix A (diagonal ``diag`` + off-diagonal ``vals`` on the neighbour pattern) in
+    scipy's CSR form (indptr, indices, data), explicit zeros dropped (rows in the neighbour list's
+    order; the caller sorts them): the matrix an
+    algebraic-multigrid set-up sees (Dirichlet neighbours and dummy rows carry zeros)."""
+    n = diag.shape[0]
+    indptr = np.zeros(n + 1, np.int64)
+    for i in range(n):
+        m = 1
+        for k in range(ptr[i], ptr[i + 1]):
+            if vals[k] != 0.0:
+                m += 1
+        indptr[i + 1] = indptr[i] + m
+    indices = np.empty(indptr[n], np.int32)
+    data = np.empty(indptr[n])
+    for i in range(n):
+        m = indptr[i]
+        placed = False
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            if not placed and j > i:
+                indices[m] = i
+                data[m] = diag[i]
+                m += 1
+                placed = True
+            if vals[k] != 0.0:
+                indices[m] = j
+                data[m] = vals[k]
+                m += 1
+        if not placed:
+            indices[m] = i
+            data[m] = diag[i]
+    return indptr, indices, data
+
+
+def pcg_preconditioned(diag, vals, ptr, idx, b, x, rtol, maxiter, precond):
+    """Conjugate gradients on the PPE matrix with the symmetric preconditioner ``precond(r) -> z``
+    (one AMG V-cycle), warm-started from x; the stopping rule of :func:`pcg` (|r| <= rtol |b|, the
+    recursive residual).  Returns (iters, rel. residual)."""
+    n = b.shape[0]
+    q = np.empty(n)
+    _matvec(diag, vals, ptr, idx, x, q)
+    r = b - q
+    bnorm = math.sqrt(_dot(b, b))
+    if bnorm == 0.0:
+        x[:] = 0.0
+        return 0, 0.0
+    z = np.asarray(precond(r), dtype=np.float64).reshape(n)
+    p = z.copy()
+    rz = _dot(r, z)
+    res = math.sqrt(_dot(r, r)) / bnorm
+    it = 0
+    while res > rtol and it < maxiter:
+        _matvec(diag, vals, ptr, idx, p, q)
+        alpha = rz / _dot(p, q)
+        x += alpha * p
+        r -= alpha * q
+        z = np.asarray(precond(r), dtype=np.float64).reshape(n)
+        rz_new = _dot(r, z)
+        beta = rz_new / rz
+        rz = rz_new
+        p *= beta
+        p += z
+        res = math.sqrt(_dot(r, r)) / bnorm
+        it += 1
+    return it, res

@@ -239,7 +239,13 @@ class CUDABackend(Backend):
         return d
 
     # -- state -------------------------------------------------------------------------
+    def check_params(self, prm: StepParams) -> None:
+        if prm.ppe_solver != 0:
+            raise BackendError("mps.ppe_solver = 'amg' is a CPU solver (PyAMG); the cuda backend runs its own "
+                               "Jacobi-PCG: use mps.ppe_solver = 'pcg_jacobi' or --backend cpu")
+
     def create(self, host: HostParticles, prm: StepParams) -> CUDAState:
+        self.check_params(prm)
         st = CUDAState(self, host, prm)
         self._init_constants(st)
         self.ensure_neighbours(st, force=True)

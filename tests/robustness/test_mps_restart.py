@@ -192,3 +192,23 @@ def test_adaptive_dt_sigterm_then_resume_reproduces_the_uninterrupted_run(straig
     with np.load(newest) as zb, np.load(ckpt.list_checkpoints(straight_adaptive)[-1]) as za:
         for k in ("pos", "vel", "p", "pos_at_list"):
             assert np.array_equal(za[k], zb[k]), k
+
+
+# -- mps.ppe_solver = "amg" (issue 12): the checkpoint holds the matrix of the last AMG set-up and its
+# age, so the resumed run rebuilds the same hierarchy and rebuilds it again at the same solve
+AMG = [*ARGS, "--set", 'mps.ppe_solver="amg"', "--set", "mps.amg_reuse=7"]
+
+
+def test_amg_sigterm_then_resume_reproduces_the_uninterrupted_run(tmp_path):
+    a_dir = tmp_path / "A"
+    p = mps("run", *AMG, "--out", str(a_dir), "--quiet")
+    assert p.returncode == 0, p.stderr
+    with np.load(ckpt.list_checkpoints(a_dir)[-1]) as z:
+        assert "solver_amg_vals" in z.files and json.loads(str(z["header"]))["solver"]["amg_age"] >= 1
+    out = tmp_path / "B"
+    p = _interrupt(out, AMG)
+    assert p.returncode == 130, p.stderr
+    r = mps("run", "--resume", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    for name in FILES:
+        assert (out / name).read_bytes() == (a_dir / name).read_bytes(), name
