@@ -26,8 +26,10 @@ test: $(STAMP)
 test-all: $(STAMP)
 	$(PY) -m pytest -q -m ''
 
+# make bench BENCH_ARGS="--compare mps.ppe_solver=pcg_jacobi,amg --cases cyl2d,tank --t-sim 1" (issue 12)
+BENCH_ARGS ?=
 bench: $(STAMP)
-	$(PY) -m mps.bench
+	$(PY) -m mps.bench $(BENCH_ARGS)
 
 golden: $(STAMP)
 	$(PY) -m tests.mps.golden regenerate

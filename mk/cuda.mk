@@ -11,9 +11,12 @@ L0        ?= 0.02,0.015,0.01
 bench-gpu: $(STAMP)
 	$(PY) -m mps.bench_gpu --steps $(GPU_STEPS) --cpu-steps $(CPU_STEPS) --l0 $(L0) --json runs/bench-gpu.json
 
-# make bench-ppe     PPE solvers side by side on the same matrices (Jacobi-PCG, AMG-CG, ILU-CG, SuperLU):
-#                    PPE_CASE=cylinder|tank (issue 12)
+# make bench-ppe     PPE solvers side by side on the same matrices (Jacobi-PCG, AMG-CG, ILU-CG, SuperLU,
+#                    mps.ppe_solver = "amg" fresh and reused), then PPE_LOOP time-loop steps with each
+#                    mps.ppe_solver variant: PPE_CASE=cylinder|tank PPE_STEPS=... (issue 12)
 PPE_CASE ?= cylinder
+PPE_STEPS ?= 5
+PPE_LOOP ?= 20
 .PHONY: bench-ppe
 bench-ppe: $(STAMP)
-	$(PY) -m mps.bench_ppe --case $(PPE_CASE) --json runs/bench-ppe-$(PPE_CASE).json
+	$(PY) -m mps.bench_ppe --case $(PPE_CASE) --steps $(PPE_STEPS) --loop $(PPE_LOOP) --json runs/bench-ppe-$(PPE_CASE).json

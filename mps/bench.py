@@ -4,6 +4,17 @@ Cases (issue 2): cylinder_sway (3D) at l0 = 0.02 m and cylinder_sway_2d at l0 = 
 impulsive start, each timed over a fixed number of steps after a warm-up that compiles the
 kernels; variants in the same run: 1 numba thread and all threads.  Prints a Markdown table
 and the machine.  Usage: python -m mps.bench [--steps N] [--json FILE]
+
+``--compare KEY=A,B`` (issue 12): time-to-solution of two (or more) variants of one configuration
+key, run one after the other in this process on the issue's cases (``--cases``, presets of
+:data:`PRESETS`: ``cyl2d`` the 2D cylinder at 10 mm, ``tank`` the Faltinsen et al. 2000 tank at
+10 mm, ``cyl3d`` the 3D cylinder at 20 mm), each from t = 0 to ``--t-sim`` s of simulated time after
+a warm-up run that compiles the kernels.  Prints, per case and variant, wall seconds per simulated
+second (the loop; the particle build apart), steps, PPE iterations per step, particle-steps/s, the
+machine and its load, and the ratio of each variant to the first.  E.g.
+
+    python -m mps.bench --compare mps.ppe_solver=pcg_jacobi,amg --cases cyl2d,tank --t-sim 1
+    python -m mps.bench --compare mps.dt_mode=fixed,adaptive --cases cyl2d --t-sim 10
 """
 from __future__ import annotations
 
@@ -19,6 +30,16 @@ from .run import Simulation, resolve_config
 from .step import advance
 
 CASES = [("cylinder_sway", 0.02), ("cylinder_sway_2d", 0.005)]
+
+#: the Faltinsen et al. 2000 tank of issue 12: 1.73 m x 1.15 m, water 0.6 m, A = 0.032 m, T = 1.3 s, l0 = 10 mm
+TANK = ("box_sway", {"tank": {"width": 1.73, "height": 1.15, "fill": 0.6 / 1.15},
+                     "motion": {"amplitude": 0.032, "frequency": 1.0 / 1.3}, "mps": {"dx": 0.01}})
+#: the three cases of issue 12's table (--compare --cases)
+PRESETS = {
+    "cyl2d": ("cylinder_sway_2d", {"mps": {"dx": 0.01}, "motion": {"frequency": 1.2}}),
+    "tank": TANK,
+    "cyl3d": ("cylinder_sway", {"mps": {"dx": 0.02}, "motion": {"frequency": 1.2}}),
+}
 
 
 cpu_name = machine_name  # one definition of the machine's name, shared with foam_cases (sloshcase)
@@ -75,12 +96,70 @@ def stage_profile(case: str, dx: float, steps: int) -> dict:
             "other_ms_per_step": 1e3 * (wall - sum(spent.values())) / steps}
 
 
+def compare(key: str, values: list[str], cases: list[str], t_sim: float, sets: list[str]) -> list[dict]:
+    """Each case of ``cases`` with ``key`` set to each of ``values`` (plus ``sets``), 0 -> t_sim."""
+    from .config import ConfigError, parse_override
+
+    rows = []
+    for case in cases:
+        if case not in PRESETS:
+            raise ConfigError(f"--cases {case!r}: unknown; valid: {', '.join(PRESETS)}")
+        name, over = PRESETS[case]
+        for v in values:
+            overs = [over, {"time": {"t_end": t_sim, "output_interval": 0.0}}, *map(parse_override, sets),
+                     parse_override(f"{key}={v}")]
+            cfg = resolve_config(name, overs)
+            warm = resolve_config(name, [*overs, {"mps": {"dx": 3 * cfg.mps.dx}, "time": {"t_end": 3 * cfg.dt},
+                                                  "initial": {"relax_iterations": 0}}])
+            Simulation(warm).run(None, progress=False)  # compile / load the kernels of this variant
+            t0 = time.perf_counter()
+            sim = Simulation(cfg)
+            build = time.perf_counter() - t0
+            s = sim.run(None, progress=False).summary
+            rows.append({"case": case, "name": name, "variant": f"{key}={v}", "particles": s["particles"]["total"],
+                         "build_s": build, "wall_s": s["wall_time_s"], "t_sim_s": s["t_reached_s"], "steps": s["steps"],
+                         "wall_per_sim_s": s["wall_time_s"] / s["t_reached_s"],
+                         "ppe_iterations_mean": s["ppe_iterations_mean"],
+                         "particle_steps_per_s": s["particle_steps_per_s"], "load_after": os.getloadavg()[0]})
+    return rows
+
+
+def print_compare(rows: list[dict], load0: float) -> None:
+    print(f"\nmachine: {cpu_name()}, {os.cpu_count()} logical CPUs, numba {numba.__version__}, numba threads "
+          f"{numba.get_num_threads()}, load average {load0:.2f} at the start, {os.getloadavg()[0]:.2f} at the end\n")
+    print("| case | variant | particles | simulated s | steps | wall s per simulated s | ratio | PPE it/step | "
+          "particle-steps/s | build s |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    first = {}
+    for r in rows:
+        base = first.setdefault(r["case"], r)
+        print(f"| {r['case']} ({r['name']}) | {r['variant']} | {r['particles']:,} | {r['t_sim_s']:.3g} | {r['steps']} | "
+              f"{r['wall_per_sim_s']:.2f} | {r['wall_per_sim_s'] / base['wall_per_sim_s']:.3f} | "
+              f"{r['ppe_iterations_mean']:.1f} | {r['particle_steps_per_s']:.3g} | {r['build_s']:.1f} |")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--compare", metavar="KEY=A,B", help="time-to-solution of variants of one key, e.g. mps.ppe_solver=pcg_jacobi,amg")
+    ap.add_argument("--cases", default="cyl2d", help=f"--compare: comma-separated presets ({', '.join(PRESETS)})")
+    ap.add_argument("--t-sim", type=float, default=1.0, help="--compare: simulated seconds per run")
+    ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="--compare: for every variant")
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--json", help="also write the rows to this file")
     ap.add_argument("--stages", metavar="CASE:DX", help="instead: time per stage of one case, e.g. cylinder_sway_2d:0.01")
     a = ap.parse_args(argv)
+    if a.compare:
+        key, _, vals = a.compare.partition("=")
+        values = [v for v in vals.split(",") if v]
+        if not key or len(values) < 2:
+            ap.error(f"--compare {a.compare!r}: expected KEY=A,B (two or more values)")
+        load0 = os.getloadavg()[0]
+        rows = compare(key, values, [c for c in a.cases.split(",") if c], a.t_sim, a.set)
+        print_compare(rows, load0)
+        if a.json:
+            with open(a.json, "w") as fh:
+                json.dump({"machine": cpu_name(), "load_start": load0, "rows": rows}, fh, indent=2)
+        return
     if a.stages:
         case, dx = a.stages.split(":")
         r = stage_profile(case, float(dx), a.steps)

@@ -9,12 +9,22 @@ the CPU backend and solved by each candidate, in one process on the same machine
 * ``amg-cg``: conjugate gradients preconditioned by one V-cycle of smoothed-aggregation AMG
   (PyAMG); the hierarchy is built once per neighbour list, so its set-up is shown apart;
 * ``splu``: a sparse direct solve (SuperLU, 2D sizes), the factorisation shown apart;
-* ``ilu-cg``: CG with an incomplete-LU preconditioner (scipy ``spilu``, drop tolerance 1e-4).
+* ``ilu-cg``: CG with an incomplete-LU preconditioner (scipy ``spilu``, drop tolerance 1e-4);
+* ``amg (mps, fresh)``: what ``mps.ppe_solver = "amg"`` runs (``cpu_kernels.pcg_preconditioned`` with
+  the CPU backend's V-cycle), the hierarchy set up on each system;
+* ``amg (mps, reused)``: the same with one hierarchy, set up on the first captured system, for all
+  of them (the first solve is left out of the mean: ages 1 .. steps - 1).
+
+Then (``--loop N``, default 20) the time loop itself: from the state at t0, N steps with each
+``mps.ppe_solver`` variant (``pcg_jacobi``, ``amg`` with ``mps.amg_reuse`` = 1, 5, 10, 20): ms per
+step and per solve (set-ups included), iterations, the solver's residual and the largest
+difference of Fx from the Jacobi-PCG steps relative to the largest |Fx| (the load's sensitivity
+to the solver).
 
 Every solve stops at the run's relative residual ``mps.ppe_rtol``; the table gives iterations,
 wall time, the true relative residual |b - A x| / |b| and the largest pressure difference from the
 direct solution relative to the largest pressure (what a solver's stopping point does to the
-load).  Usage: python -m mps.bench_ppe [--case cylinder|tank] [--steps N] [--t0 T] [--json F]
+load).  Usage: python -m mps.bench_ppe [--case cylinder|tank] [--steps N] [--t0 T] [--loop N] [--json F]
 """
 from __future__ import annotations
 
@@ -26,15 +36,16 @@ import time
 import numpy as np
 
 from .backends import cpu_kernels as K
-from .bench import cpu_name
+from .backends.base import PPE_SOLVERS
+from .backends.cpu import CPUBackend
+from .bench import TANK, cpu_name
 from .run import Simulation, resolve_config
 from .step import advance
 
 CASES = {
     # the issue-12 table: the 2D cylinder at 10 mm and the Faltinsen et al. 2000 tank at 10 mm
     "cylinder": ("cylinder_sway_2d", {"mps": {"dx": 0.01}, "motion": {"frequency": 1.2}}),
-    "tank": ("box_sway", {"tank": {"width": 1.73, "height": 1.15, "fill": 0.6 / 1.15},
-                          "motion": {"amplitude": 0.032, "frequency": 1.0 / 1.3}, "mps": {"dx": 0.01}}),
+    "tank": TANK,
 }
 
 
@@ -87,7 +98,62 @@ def _cg(A, b, x0, rtol, M=None, maxiter=5000):
     return x, it[0]
 
 
-def solve_all(system, rtol: float) -> list[dict]:
+class _Setup:
+    """Holder of an AMG set-up (the attributes CPUBackend._amg_setup writes)."""
+    amg = amg_source = None
+    amg_age = 0
+
+
+def loop_variants(sim, steps: int, variants) -> list[dict]:
+    """From sim's current state, ``steps`` steps of the time loop with each (name, ppe_solver,
+    amg_reuse) variant on a copy of the state; times per step and per solve, forces."""
+    import copy
+    import dataclasses
+
+    be, cfg = sim.backend, sim.cfg
+    rows = []
+    for name, solver, reuse in variants:
+        st = copy.deepcopy(sim.state)
+        st.amg = st.amg_source = None
+        st.amg_age = 0
+        be.set_params(st, dataclasses.replace(st.prm, ppe_solver=PPE_SOLVERS[solver], amg_reuse=reuse))
+        solve = [0.0]
+        orig = be.solve_ppe
+
+        def timed(s, orig=orig):
+            t = time.perf_counter()
+            r = orig(s)
+            solve[0] += time.perf_counter() - t
+            return r
+
+        be.solve_ppe = timed
+        t, its, res, fx = sim.t, [], [], []
+        t0 = time.perf_counter()
+        try:
+            for _ in range(steps):
+                info = advance(be, st, cfg, t)
+                t = info.t
+                its.append(info.ppe_iters)
+                res.append(info.ppe_residual)
+                fx.append(float(info.force[0]))
+        finally:
+            be.solve_ppe = orig
+        wall = time.perf_counter() - t0
+        rows.append({"variant": name, "ms_per_step": 1e3 * wall / steps, "solve_ms": 1e3 * solve[0] / steps,
+                     "iterations": float(np.mean(its)), "iterations_max": int(max(its)),
+                     "residual_max": float(max(res)), "fx": fx})
+    ref = np.asarray(rows[0]["fx"])
+    scale = float(np.max(np.abs(ref))) or 1.0
+    for r in rows:
+        r["dfx_rel"] = float(np.max(np.abs(np.asarray(r.pop("fx")) - ref))) / scale
+    return rows
+
+
+LOOP_VARIANTS = [("pcg_jacobi", "pcg_jacobi", 1), ("amg, amg_reuse 1", "amg", 1), ("amg, amg_reuse 5", "amg", 5),
+                 ("amg, amg_reuse 10", "amg", 10), ("amg, amg_reuse 20", "amg", 20)]
+
+
+def solve_all(system, rtol: float, reused=None) -> list[dict]:
     import scipy.sparse.linalg as spla
 
     diag, vals, ptr, idx, b, x0 = system
@@ -126,6 +192,19 @@ def solve_all(system, rtol: float) -> list[dict]:
         row("amg-cg", x, it, time.perf_counter() - t, t_setup)
     except ImportError:
         pass
+    st = _Setup()
+    t = time.perf_counter()
+    CPUBackend._amg_setup(st, diag, vals, ptr, idx)
+    t_setup = time.perf_counter() - t
+    x = x0.copy()
+    t = time.perf_counter()
+    it, _ = K.pcg_preconditioned(diag, vals, ptr, idx, b, x, rtol, 100000, st.amg)
+    row("amg (mps, fresh)", x, it, time.perf_counter() - t, t_setup)
+    if reused is not None:
+        x = x0.copy()
+        t = time.perf_counter()
+        it, _ = K.pcg_preconditioned(diag, vals, ptr, idx, b, x, rtol, 100000, reused.amg)
+        row("amg (mps, reused)", x, it, time.perf_counter() - t)
     t = time.perf_counter()
     ilu = spla.spilu(A.tocsc(), drop_tol=1e-4, fill_factor=10)
     M = spla.LinearOperator(A.shape, ilu.solve)
@@ -141,20 +220,24 @@ def main(argv=None):
     ap.add_argument("--case", choices=sorted(CASES), default="cylinder")
     ap.add_argument("--t0", type=float, default=0.5, help="simulated time before the systems are taken [s]")
     ap.add_argument("--steps", type=int, default=3, help="number of consecutive systems solved")
+    ap.add_argument("--loop", type=int, default=20, help="time-loop steps per mps.ppe_solver variant (0 = none)")
     ap.add_argument("--json", help="also write the rows to this file")
     a = ap.parse_args(argv)
     sim, systems = capture(a.case, a.t0, a.steps)
     rtol = sim.cfg.mps.ppe_rtol
     K.pcg(*systems[0][:5], systems[0][5].copy(), rtol, 10)  # compile before timing
+    reused = _Setup()
+    CPUBackend._amg_setup(reused, *systems[0][:4])
     per = {}
-    for s in systems:
-        for r in solve_all(s, rtol):
+    for k, s in enumerate(systems):
+        for r in solve_all(s, rtol, reused if k > 0 else None):
             per.setdefault(r["solver"], []).append(r)
     n = systems[0][0].shape[0]
     unknowns = int(np.count_nonzero(systems[0][0] != 1.0))
     import numba
 
-    print(f"\nmachine: {cpu_name()}, {os.cpu_count()} logical CPUs, numba threads {numba.get_num_threads()}")
+    print(f"\nmachine: {cpu_name()}, {os.cpu_count()} logical CPUs, numba threads {numba.get_num_threads()}, "
+          f"load average {os.getloadavg()[0]:.2f}")
     print(f"case {a.case} ({CASES[a.case][0]}), {n} particles, {unknowns} unknowns, "
           f"{int(systems[0][2][-1])} pairs, systems at t = {a.t0:g} s + {a.steps} steps, rtol {rtol:g}\n")
     print("| solver | iterations | solve ms | set-up ms | true residual | max dp / max p |")
@@ -165,9 +248,20 @@ def main(argv=None):
         out.append({"solver": name, **m})
         print(f"| {name} | {m['iterations']:.0f} | {1e3 * m['solve_s']:.2f} | {1e3 * m['setup_s']:.2f} | "
               f"{m['residual']:.1e} | {m['dp_rel']:.1e} |")
+    loop = []
+    if a.loop > 0:
+        loop = loop_variants(sim, a.loop, LOOP_VARIANTS)
+        print(f"\ntime loop from t = {sim.t:.4g} s, {a.loop} steps per variant, load average {os.getloadavg()[0]:.2f}\n")
+        print("| mps.ppe_solver | ms/step | solve ms/step (set-ups in) | iterations (mean, max) | max residual | "
+              "max dFx / max Fx vs pcg_jacobi |")
+        print("|---|---:|---:|---:|---:|---:|")
+        for r in loop:
+            print(f"| {r['variant']} | {r['ms_per_step']:.2f} | {r['solve_ms']:.2f} | {r['iterations']:.1f}, "
+                  f"{r['iterations_max']} | {r['residual_max']:.1e} | {r['dfx_rel']:.1e} |")
     if a.json:
         with open(a.json, "w") as f:
-            json.dump({"case": a.case, "particles": n, "unknowns": unknowns, "rtol": rtol, "rows": out}, f, indent=1)
+            json.dump({"case": a.case, "particles": n, "unknowns": unknowns, "rtol": rtol, "rows": out,
+                       "loop": loop, "machine": cpu_name()}, f, indent=1)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,30 @@
+"""`make bench` --compare (issue 12, item 5): two variants in one invocation, one table.  Only
+what it reports is checked here; the speeds themselves are BENCHMARKS.md's business."""
+import json
+
+import pytest
+
+from mps import bench
+from mps.config import ConfigError
+
+
+def test_compare_reports_both_variants_and_their_ratio(tmp_path, capsys):
+    out = tmp_path / "b.json"
+    bench.main(["--compare", "mps.dt_mode=fixed,adaptive", "--cases", "cyl2d", "--t-sim", "0.01", "--json", str(out)])
+    text = capsys.readouterr().out
+    assert "machine: " in text and "load average" in text
+    lines = [ln for ln in text.splitlines() if ln.startswith("| cyl2d")]
+    assert len(lines) == 2 and "mps.dt_mode=fixed" in lines[0] and "mps.dt_mode=adaptive" in lines[1]
+    rows = json.loads(out.read_text())["rows"]
+    assert [r["variant"] for r in rows] == ["mps.dt_mode=fixed", "mps.dt_mode=adaptive"]
+    fixed, adaptive = rows
+    assert fixed["steps"] == 20 and adaptive["steps"] == 10  # 0.5 ms fixed; adaptive at dt_max = 1 ms
+    for r in rows:
+        assert r["t_sim_s"] == pytest.approx(0.01) and r["particles"] == 1329
+        assert r["wall_per_sim_s"] == pytest.approx(r["wall_s"] / r["t_sim_s"])
+    assert f"| {fixed['wall_per_sim_s']:.2f} | 1.000 |" in lines[0]
+
+
+def test_compare_rejects_an_unknown_case():
+    with pytest.raises(ConfigError, match=r"--cases 'cyl4d': unknown; valid: cyl2d, tank, cyl3d"):
+        bench.main(["--compare", "mps.dt_mode=fixed,adaptive", "--cases", "cyl4d", "--t-sim", "0.01"])
