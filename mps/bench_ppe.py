@@ -6,8 +6,9 @@ the CPU backend and solved by each candidate, in one process on the same machine
 
 * ``jacobi-pcg``: the project's solver (``cpu_kernels.pcg``, numba), warm start: what runs today;
 * ``jacobi-pcg-cold``: the same from x = 0 (what the warm start is worth);
-* ``amg-cg``: conjugate gradients preconditioned by one V-cycle of smoothed-aggregation AMG
-  (PyAMG); the hierarchy is built once per neighbour list, so its set-up is shown apart;
+* ``amg-cg``: scipy's CG preconditioned by PyAMG's own ``aspreconditioner`` V-cycle (smoothed
+  aggregation), the set-up shown apart; both with OpenBLAS held to one thread (unlimited, its
+  threads spin against numba's and the set-up took 2.1 s instead of 0.13 s under load);
 * ``splu``: a sparse direct solve (SuperLU, 2D sizes), the factorisation shown apart;
 * ``ilu-cg``: CG with an incomplete-LU preconditioner (scipy ``spilu``, drop tolerance 1e-4);
 * ``amg (mps, fresh)``: what ``mps.ppe_solver = "amg"`` runs (``cpu_kernels.pcg_preconditioned`` with
@@ -112,11 +113,12 @@ def loop_variants(sim, steps: int, variants) -> list[dict]:
 
     be, cfg = sim.backend, sim.cfg
     rows = []
-    for name, solver, reuse in variants:
+    for name, solver, reuse, rtol in variants:
         st = copy.deepcopy(sim.state)
         st.amg = st.amg_source = None
         st.amg_age = 0
-        be.set_params(st, dataclasses.replace(st.prm, ppe_solver=PPE_SOLVERS[solver], amg_reuse=reuse))
+        be.set_params(st, dataclasses.replace(st.prm, ppe_solver=PPE_SOLVERS[solver], amg_reuse=reuse,
+                                              ppe_rtol=rtol or st.prm.ppe_rtol))
         solve = [0.0]
         orig = be.solve_ppe
 
@@ -149,8 +151,11 @@ def loop_variants(sim, steps: int, variants) -> list[dict]:
     return rows
 
 
-LOOP_VARIANTS = [("pcg_jacobi", "pcg_jacobi", 1), ("amg, amg_reuse 1", "amg", 1), ("amg, amg_reuse 5", "amg", 5),
-                 ("amg, amg_reuse 10", "amg", 10), ("amg, amg_reuse 20", "amg", 20)]
+#: (name, mps.ppe_solver, mps.amg_reuse, mps.ppe_rtol or None = the run's); the second row is the
+#: reference for the force column: Jacobi-PCG itself, stopped 100 x tighter
+LOOP_VARIANTS = [("pcg_jacobi", "pcg_jacobi", 1, None), ("pcg_jacobi, ppe_rtol 1e-10", "pcg_jacobi", 1, 1e-10),
+                 ("amg, amg_reuse 1", "amg", 1, None), ("amg, amg_reuse 5", "amg", 5, None),
+                 ("amg, amg_reuse 10", "amg", 10, None), ("amg, amg_reuse 20", "amg", 20, None)]
 
 
 def solve_all(system, rtol: float, reused=None) -> list[dict]:
@@ -183,13 +188,16 @@ def solve_all(system, rtol: float, reused=None) -> list[dict]:
     try:
         import pyamg
 
-        t = time.perf_counter()
-        ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric")
-        M = ml.aspreconditioner(cycle="V")
-        t_setup = time.perf_counter() - t
-        t = time.perf_counter()
-        x, it = _cg(A, b, x0.copy(), rtol, M=M)
-        row("amg-cg", x, it, time.perf_counter() - t, t_setup)
+        from .backends.cpu import _one_blas_thread
+
+        with _one_blas_thread():
+            t = time.perf_counter()
+            ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric")
+            M = ml.aspreconditioner(cycle="V")
+            t_setup = time.perf_counter() - t
+            t = time.perf_counter()
+            x, it = _cg(A, b, x0.copy(), rtol, M=M)
+            row("amg-cg", x, it, time.perf_counter() - t, t_setup)
     except ImportError:
         pass
     st = _Setup()
@@ -253,7 +261,7 @@ def main(argv=None):
         loop = loop_variants(sim, a.loop, LOOP_VARIANTS)
         print(f"\ntime loop from t = {sim.t:.4g} s, {a.loop} steps per variant, load average {os.getloadavg()[0]:.2f}\n")
         print("| mps.ppe_solver | ms/step | solve ms/step (set-ups in) | iterations (mean, max) | max residual | "
-              "max dFx / max Fx vs pcg_jacobi |")
+              "max dFx / max Fx vs the first row |")
         print("|---|---:|---:|---:|---:|---:|")
         for r in loop:
             print(f"| {r['variant']} | {r['ms_per_step']:.2f} | {r['solve_ms']:.2f} | {r['iterations']:.1f}, "

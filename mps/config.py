@@ -52,7 +52,7 @@ class MPS:
     ppe_rtol: float = 1.0e-8  # -, relative residual of the PPE solve
     ppe_maxiter: int = 5000  # -, iteration limit of the PPE solve
     ppe_solver: str = "pcg_jacobi"  # "pcg_jacobi" | "amg": CG preconditioned by smoothed-aggregation AMG (PyAMG; CPU only)
-    amg_reuse: int = 10  # steps, "amg": the hierarchy is rebuilt every amg_reuse solves (1 = every step)
+    amg_reuse: int = 5  # steps, "amg": the hierarchy is rebuilt every amg_reuse solves (1 = every step; make bench-ppe)
     collision: bool = True  # particle collision model (Lee et al. 2011); off = the paper's scheme alone
     collision_distance: float = 0.8  # l0, pairs closer than this collide (0.5 let 1.2 Hz splashes through the wall)
     collision_restitution: float = 0.2  # -, coefficient of restitution of the collision model

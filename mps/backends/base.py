@@ -53,7 +53,7 @@ class StepParams:
     shift_mode: int = 0  # mps.shift: bodies.SHIFTS (0 = none, the paper)
     shift_coef: float = 0.0  # mps.shift_coef: A of dr = -A l0^2 S_i
     ppe_solver: int = 0  # mps.ppe_solver: PPE_SOLVERS (0 = Jacobi-PCG, 1 = AMG-preconditioned CG, CPU only)
-    amg_reuse: int = 10  # mps.amg_reuse: solves between AMG set-ups
+    amg_reuse: int = 5  # mps.amg_reuse: solves between AMG set-ups
 
 
 #: mps.ppe_solver -> StepParams.ppe_solver
