@@ -44,7 +44,7 @@ def test_amg_cg_reaches_the_tolerance_of_the_true_residual(system):
 
 
 def test_amg_run_gives_the_jacobi_run_loads():
-    """0.3 s at 1.2 Hz, dx = 2 cm, hierarchy reused 10 solves: the forces differ by the PPE
+    """0.3 s at 1.2 Hz, dx = 2 cm, hierarchy reused 5 solves (the default): the forces differ by the PPE
     tolerance's share (rtol 1e-8), far below the force's 1 N resolution."""
     out = {}
     for solver in ("pcg_jacobi", "amg"):
