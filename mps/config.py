@@ -37,7 +37,7 @@ class MPS:
     dx: float = 0.01  # m, initial particle spacing l0
     dt: float = 0.0  # s, time step; 0 = automatic: 0.05 s/m * l0 (the paper's 5e-4 s at 1 cm)
     dt_mode: str = "fixed"  # "fixed": every step mps.dt | "adaptive": Courant, viscous and collision limits (mps.step.adaptive_dt)
-    dt_max: float = 0.0  # s, adaptive: largest step; 0 = automatic: 0.1 s/m * l0 (2 x the fixed rule; BENCHMARKS.md)
+    dt_max: float = 0.0  # s, adaptive: largest step; 0 = automatic: min(0.1 s/m * l0, courant_max * l0 / u_ref) (Config.dt_max)
     dt_min: float = 0.0  # s, adaptive: a step below this stops the run (flow diverging); 0 = automatic: mps.dt / 100
     courant_max: float = 0.2  # -, dt must satisfy dt <= courant_max * l0 / u_ref (u_ref in the docs)
     re_number: float = 2.1  # l0, effective radius of number density, gradient, divergence, surface
@@ -119,9 +119,15 @@ class Config(CaseConfig):  # case, tank, motion, fluid, time (sloshcase), then t
 
     @property
     def dt_max(self) -> float:
-        """Largest adaptive step [s]; 0 in the file means 0.1 s/m * l0 (twice the fixed rule: at 4 x the 10 Hz
-        low-passed peak force of the 1.2 Hz cylinder fell 5 %, at 2 x 2.4 %, BENCHMARKS.md)."""
-        return self.mps.dt_max if self.mps.dt_max > 0 else 0.1 * self.mps.dx
+        """Largest adaptive step [s]; 0 in the file means min(0.1 s/m * l0, courant_max * l0 / u_ref):
+        twice the fixed rule, but never above the largest fixed step the validation allows (u_ref =
+        sqrt(2 g h) + A omega).  That bound is a stability limit, not a formality: the 0.6 m deep tank
+        of issue 12 at l0 = 10 mm blew up within 9 steps at dt = 1 ms (0.34 l0 / sqrt(2 g h)) and ran
+        at 0.75 ms, while the 1.2 Hz cylinder's 10 Hz low-passed peak force moved +0.8 % at 1 ms
+        against the fixed 0.5 ms (BENCHMARKS.md)."""
+        if self.mps.dt_max > 0:
+            return self.mps.dt_max
+        return min(0.1 * self.mps.dx, self.mps.courant_max * self.mps.dx / self.velocity_scale)
 
     @property
     def dt_min(self) -> float:

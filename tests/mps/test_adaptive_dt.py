@@ -15,11 +15,14 @@ ADAPTIVE = {"mps": {"dt_mode": "adaptive"}, "time": {"output_interval": 0.0}}
 
 def test_limits():
     cfg = resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.01, "dt_mode": "adaptive"}}])
-    assert cfg.dt_max == pytest.approx(0.001) and cfg.dt_min == pytest.approx(5e-6)
+    # automatic dt_max: twice the fixed rule (1 ms), capped by the fixed step's own limit 0.2 l0 / u_ref
+    assert cfg.dt_max == pytest.approx(0.2 * 0.01 / cfg.velocity_scale) and cfg.dt_min == pytest.approx(5e-6)
+    assert resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.01, "dt_mode": "adaptive", "courant_max": 0.5}}]
+                          ).dt_max == pytest.approx(0.001)
     # slow flow: dt_max; fast flow: Courant 0.2 l0 / u
-    assert adaptive_dt(cfg, 0.0, 0.0) == (pytest.approx(0.001), "dt_max")
-    dt, name = adaptive_dt(cfg, 2.0, 0.0)
-    assert name == "courant" and dt == pytest.approx(0.2 * 0.01 / 2.0)
+    assert adaptive_dt(cfg, 0.0, 0.0) == (pytest.approx(cfg.dt_max), "dt_max")
+    dt, name = adaptive_dt(cfg, 4.0, 0.0)
+    assert name == "courant" and dt == pytest.approx(0.2 * 0.01 / 4.0)
     # the tank speed counts when the liquid is slower (t = 0, impulsive start: A omega)
     slow = resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.01, "dt_mode": "adaptive", "dt_max": 1.0}}])
     v0 = 0.015 * 2 * math.pi * 1.2

@@ -1,11 +1,13 @@
 """`make bench` --compare (issue 12, item 5): two variants in one invocation, one table.  Only
 what it reports is checked here; the speeds themselves are BENCHMARKS.md's business."""
 import json
+import math
 
 import pytest
 
 from mps import bench
 from mps.config import ConfigError
+from mps.run import resolve_config
 
 
 def test_compare_reports_both_variants_and_their_ratio(tmp_path, capsys):
@@ -18,7 +20,8 @@ def test_compare_reports_both_variants_and_their_ratio(tmp_path, capsys):
     rows = json.loads(out.read_text())["rows"]
     assert [r["variant"] for r in rows] == ["mps.dt_mode=fixed", "mps.dt_mode=adaptive"]
     fixed, adaptive = rows
-    assert fixed["steps"] == 20 and adaptive["steps"] == 10  # 0.5 ms fixed; adaptive at dt_max = 1 ms
+    dt_max = resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.01, "dt_mode": "adaptive"}}]).dt_max
+    assert fixed["steps"] == 20 and adaptive["steps"] == math.ceil(0.01 / dt_max)  # 0.5 ms fixed; adaptive at dt_max
     for r in rows:
         assert r["t_sim_s"] == pytest.approx(0.01) and r["particles"] == 1329
         assert r["wall_per_sim_s"] == pytest.approx(r["wall_s"] / r["t_sim_s"])
