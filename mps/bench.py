@@ -96,6 +96,19 @@ def stage_profile(case: str, dx: float, steps: int) -> dict:
             "other_ms_per_step": 1e3 * (wall - sum(spent.values())) / steps}
 
 
+def _warm_up(name: str, overs: list, cfg):
+    """A few steps of the same variant on a coarser lattice (3 l0, or as coarse as the tank allows)."""
+    from .config import ConfigError
+
+    for f in (3.0, 2.0, 1.0):
+        try:
+            return resolve_config(name, [*overs, {"mps": {"dx": f * cfg.mps.dx}, "time": {"t_end": 3 * f * cfg.dt},
+                                                  "initial": {"relax_iterations": 0}}])
+        except ConfigError:
+            if f == 1.0:
+                raise
+
+
 def compare(key: str, values: list[str], cases: list[str], t_sim: float, sets: list[str]) -> list[dict]:
     """Each case of ``cases`` with ``key`` set to each of ``values`` (plus ``sets``), 0 -> t_sim."""
     from .config import ConfigError, parse_override
@@ -109,9 +122,7 @@ def compare(key: str, values: list[str], cases: list[str], t_sim: float, sets: l
             overs = [over, {"time": {"t_end": t_sim, "output_interval": 0.0}}, *map(parse_override, sets),
                      parse_override(f"{key}={v}")]
             cfg = resolve_config(name, overs)
-            warm = resolve_config(name, [*overs, {"mps": {"dx": 3 * cfg.mps.dx}, "time": {"t_end": 3 * cfg.dt},
-                                                  "initial": {"relax_iterations": 0}}])
-            Simulation(warm).run(None, progress=False)  # compile / load the kernels of this variant
+            Simulation(_warm_up(name, overs, cfg)).run(None, progress=False)  # compile / load this variant's kernels
             t0 = time.perf_counter()
             sim = Simulation(cfg)
             build = time.perf_counter() - t0
