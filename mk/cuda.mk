@@ -13,10 +13,11 @@ bench-gpu: $(STAMP)
 
 # make bench-ppe     PPE solvers side by side on the same matrices (Jacobi-PCG, AMG-CG, ILU-CG, SuperLU,
 #                    mps.ppe_solver = "amg" fresh and reused), then PPE_LOOP time-loop steps with each
-#                    mps.ppe_solver variant: PPE_CASE=cylinder|tank PPE_STEPS=... (issue 12)
+#                    mps.ppe_solver variant: PPE_CASE=cylinder|tank PPE_T0= PPE_STEPS= PPE_LOOP= (issue 12)
 PPE_CASE ?= cylinder
 PPE_STEPS ?= 5
 PPE_LOOP ?= 20
+PPE_T0 ?= 0.5
 .PHONY: bench-ppe
 bench-ppe: $(STAMP)
-	$(PY) -m mps.bench_ppe --case $(PPE_CASE) --steps $(PPE_STEPS) --loop $(PPE_LOOP) --json runs/bench-ppe-$(PPE_CASE).json
+	$(PY) -m mps.bench_ppe --case $(PPE_CASE) --t0 $(PPE_T0) --steps $(PPE_STEPS) --loop $(PPE_LOOP) --json runs/bench-ppe-$(PPE_CASE).json

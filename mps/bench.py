@@ -159,6 +159,8 @@ def main(argv=None):
     ap.add_argument("--json", help="also write the rows to this file")
     ap.add_argument("--stages", metavar="CASE:DX", help="instead: time per stage of one case, e.g. cylinder_sway_2d:0.01")
     a = ap.parse_args(argv)
+    if a.json:
+        os.makedirs(os.path.dirname(os.path.abspath(a.json)), exist_ok=True)
     if a.compare:
         key, _, vals = a.compare.partition("=")
         values = [v for v in vals.split(",") if v]

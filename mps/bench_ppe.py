@@ -231,6 +231,8 @@ def main(argv=None):
     ap.add_argument("--loop", type=int, default=20, help="time-loop steps per mps.ppe_solver variant (0 = none)")
     ap.add_argument("--json", help="also write the rows to this file")
     a = ap.parse_args(argv)
+    if a.json:
+        os.makedirs(os.path.dirname(os.path.abspath(a.json)), exist_ok=True)
     sim, systems = capture(a.case, a.t0, a.steps)
     rtol = sim.cfg.mps.ppe_rtol
     K.pcg(*systems[0][:5], systems[0][5].copy(), rtol, 10)  # compile before timing
