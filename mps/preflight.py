@@ -59,9 +59,9 @@ class Estimate:
     def line(self) -> str:
         """One line for the user, before the first step."""
         avail = f" of {_gib(self.available_bytes)} available" if self.available_bytes else ""
-        steps = f"{'at most ' if self.adaptive else ''}{self.steps:,} steps"
+        steps = f"{'at least ' if self.adaptive else ''}{self.steps:,} steps"  # adaptive: all at mps.dt_max
         return (f"estimate: {self.particles:,} particles ({self.fluid:,} fluid), memory ~{_gib(self.memory_bytes)}{avail}, "
-                f"{steps}, wall time ~{_duration(self.wall_time_s)} at {self.rate:.2g} particle-steps/s "
+                f"{steps}, wall time {'at least ' if self.adaptive else ''}~{_duration(self.wall_time_s)} at {self.rate:.2g} particle-steps/s "
                 f"(a stated rate, not a measurement of this machine)")
 
 
