@@ -38,6 +38,9 @@ class MPS:
     dim: int = 2  # 2 (x-z cross-section) | 3
     dx: float = 0.01  # m, initial particle spacing l0
     dt: float = 0.0  # s, time step; 0 = automatic: 0.05 s/m * l0 (the paper's 5e-4 s at 1 cm)
+    dt_mode: str = "fixed"  # "fixed": every step mps.dt | "adaptive": Courant, viscous and collision limits (mps.step.adaptive_dt)
+    dt_max: float = 0.0  # s, adaptive: largest step; 0 = automatic: min(0.1 s/m * l0, courant_max * l0 / u_ref) (Config.dt_max)
+    dt_min: float = 0.0  # s, adaptive: a step below this stops the run (flow diverging); 0 = automatic: mps.dt / 100
     courant_max: float = 0.2  # -, dt must satisfy dt <= courant_max * l0 / u_ref (u_ref in the docs)
     re_number: float = 2.1  # l0, effective radius of number density, gradient, divergence, surface
     re_laplacian: float = 3.1  # l0, effective radius of the Laplacian (viscosity and PPE)
@@ -50,6 +53,8 @@ class MPS:
     dummy_pressure: str = "hydrostatic"  # "hydrostatic" | "parent" | "zero": pressure given to dummies
     ppe_rtol: float = 1.0e-8  # -, relative residual of the PPE solve
     ppe_maxiter: int = 5000  # -, iteration limit of the PPE solve
+    ppe_solver: str = "pcg_jacobi"  # "pcg_jacobi" | "amg": CG preconditioned by smoothed-aggregation AMG (PyAMG; CPU only)
+    amg_reuse: int = 5  # steps, "amg": the hierarchy is rebuilt every amg_reuse solves (1 = every step; make bench-ppe)
     collision: bool = True  # particle collision model (Lee et al. 2011); off = the paper's scheme alone
     collision_distance: float = 0.8  # l0, pairs closer than this collide (0.5 let 1.2 Hz splashes through the wall)
     collision_restitution: float = 0.2  # -, coefficient of restitution of the collision model
@@ -63,6 +68,7 @@ class MPS:
     shift_scale: str = "constant"  # "constant" (A l0^2 every step) | "velocity" (A l0 |u| dt: no shift where still)
     wall_slip: str = "no_slip"  # "no_slip" (wall particles carry the wall velocity in the viscous term, the paper)
     #                             | "free_slip": the viscous Laplacian leaves wall and dummy neighbours out (no shear stress)
+    max_estimated_hours: float = 720.0  # h, refuse a run whose time estimate (mps.preflight) is longer (0 = no limit)
     energy_jump: float = 1.0  # -, stop if the fluid's kinetic energy rises faster than this times
     #                           P_ref = M (g + A omega^2) u_ref over 10 steps (0 = no check; see mps/run.py)
 
@@ -92,6 +98,8 @@ CHOICES = {
     ("mps", "dim"): (2, 3),
     ("mps", "dummy_pressure"): ("hydrostatic", "parent", "zero"),
     ("mps", "dtype"): ("float64", "float32"),
+    ("mps", "dt_mode"): ("fixed", "adaptive"),
+    ("mps", "ppe_solver"): ("pcg_jacobi", "amg"),
     ("mps", "gradient"): ("symmetric", "difference", "corrected", "corrected_stab", "corrected_pair"),
     ("mps", "shift"): ("none", "fickian", "ops"),
     ("mps", "wall_slip"): ("no_slip", "free_slip"),
@@ -129,6 +137,27 @@ class Config(CaseConfig):  # case, tank, motion, fluid, time (sloshcase), then t
     def dt(self) -> float:
         """Time step [s]; 0 in the file means 0.05 s/m * l0."""
         return self.mps.dt if self.mps.dt > 0 else 0.05 * self.mps.dx
+
+    @property
+    def adaptive(self) -> bool:
+        return self.mps.dt_mode == "adaptive"
+
+    @property
+    def dt_max(self) -> float:
+        """Largest adaptive step [s]; 0 in the file means min(0.1 s/m * l0, courant_max * l0 / u_ref):
+        twice the fixed rule, but never above the largest fixed step the validation allows (u_ref =
+        sqrt(2 g h) + A omega).  That bound is a stability limit, not a formality: the 0.6 m deep tank
+        of issue 12 at l0 = 10 mm blew up within 9 steps at dt = 1 ms (0.34 l0 / sqrt(2 g h)) and ran
+        at 0.75 ms, while the 1.2 Hz cylinder's 10 Hz low-passed peak force moved +0.8 % at 1 ms
+        against the fixed 0.5 ms (BENCHMARKS.md)."""
+        if self.mps.dt_max > 0:
+            return self.mps.dt_max
+        return min(0.1 * self.mps.dx, self.mps.courant_max * self.mps.dx / self.velocity_scale)
+
+    @property
+    def dt_min(self) -> float:
+        """Smallest adaptive step [s] before the run is stopped; 0 in the file means mps.dt / 100."""
+        return self.mps.dt_min if self.mps.dt_min > 0 else 0.01 * self.dt
 
     @property
     def fluid_depth(self) -> float:
@@ -211,6 +240,7 @@ def validate(cfg: Config) -> None:
            f">= {need} (wall + dummies must cover the largest effective radius)")
     _range(0.0 < m2.ppe_rtol < 1.0, "mps.ppe_rtol", m2.ppe_rtol, "0 < rtol < 1")
     _range(m2.ppe_maxiter >= 1, "mps.ppe_maxiter", m2.ppe_maxiter, ">= 1")
+    _range(m2.amg_reuse >= 1, "mps.amg_reuse", m2.amg_reuse, ">= 1 step")
     _range(0.0 < m2.collision_distance < 1.0, "mps.collision_distance", m2.collision_distance, "0 < d < 1 (l0)")
     _range(0.0 <= m2.collision_restitution <= 1.0, "mps.collision_restitution", m2.collision_restitution, "0 <= e <= 1")
     _range(0.0 <= m2.skin <= 1.0, "mps.skin", m2.skin, "0 <= skin <= 1 (l0)")
@@ -222,6 +252,7 @@ def validate(cfg: Config) -> None:
     _range(m2.shift == "none" or m2.shift_coef > 0.0, "mps.shift_coef", m2.shift_coef, "> 0 when mps.shift is not 'none'")
     _range(m2.dim == 2 or (m2.gradient == "symmetric" and m2.shift == "none"), "mps.gradient", m2.gradient,
            "'symmetric' with mps.dim = 3 (the scheme-lab gradient and shift options are 2D only for now)")
+    _range(m2.max_estimated_hours >= 0.0, "mps.max_estimated_hours", m2.max_estimated_hours, ">= 0 h (0 = no limit)")
     _range(m2.energy_jump >= 0.0, "mps.energy_jump", m2.energy_jump, ">= 0 (0 = no kinetic-energy check)")
     if ini.kind == "column":
         _range(t.shape == "box", "initial.kind", ini.kind, "'column' needs tank.shape = 'box'")
@@ -243,6 +274,11 @@ def validate(cfg: Config) -> None:
     if cfg.motion.kind == "table" and cfg.tank_motion.has_heave:
         raise ConfigError(f"motion.table = {cfg.motion.table!r}: a non-zero z column (heave) is not supported by the "
                           "MPS solver yet (it moves the tank along x only); drop the column or use the OpenFOAM case")
+    _range(m2.dt_max >= 0, "mps.dt_max", m2.dt_max, ">= 0 s (0 = automatic)")
+    _range(m2.dt_min >= 0, "mps.dt_min", m2.dt_min, ">= 0 s (0 = automatic)")
+    if cfg.adaptive:
+        _range(cfg.dt_min < cfg.dt_max, "mps.dt_min", cfg.dt_min, f"< mps.dt_max = {cfg.dt_max:g} s")
+        return
     # Time-step stability: particles must not cross more than courant_max * l0 per step.
     limit = m2.courant_max * m2.dx / cfg.velocity_scale
     _range(cfg.dt <= limit, "mps.dt", cfg.dt,

@@ -34,13 +34,14 @@ from sloshcase.rundir import write_json
 
 from . import checkpoint as ckpt
 from . import config as C
-from . import outputs
+from . import outputs, preflight
 from .backends import get_backend
 from .backends.base import DivergenceError, HostParticles
 from .cases import get_case
 from .guards import CHECK_EVERY, PPE_STALL_STEPS, default_guards, during_step, power_bound  # noqa: F401 (re-exported)
 from .physics.kernels import DUMMY, FLUID, WALL
-from .step import advance, initial_velocity, step_params, tank_motion
+from .step import (adaptive_dt, adaptive_steps_bound, advance, initial_velocity, last_steps, step_params, tank_motion,
+                   with_dt)
 
 
 class RunError(RuntimeError):
@@ -161,12 +162,14 @@ class Simulation:
         self.cfg = cfg
         self.backend = get_backend(backend, cfg.mps.dtype)
         self.prm, self.lattice = step_params(cfg)
+        self.backend.check_params(self.prm)
         self.host0, self.layout = build_particles(cfg)
         self.counts = particle_counts(self.host0)
         self.scale = cfg.tank.length if cfg.dim == 2 else 1.0  # 2D: per metre -> whole tank
         self.state = self.backend.create(self.host0, self.prm)
         self.t = 0.0
         self.step_no = 0
+        self.dt_stats = {"min": math.inf, "max": 0.0, "limits": {}}  # adaptive: steps taken in this call
 
     @property
     def liquid_mass(self) -> float:
@@ -185,14 +188,18 @@ class Simulation:
         the checkpoint positions (still within skin / 2 of every pair, so correct, but not bit-identical)."""
         self.state = self.backend.restore(ck.host, self.prm, ck.pos_at_list, int(ck.header["neighbour_builds"]),
                                           self.state.box)
+        self.backend.restore_solver(self.state, ck.solver, ck.header.get("solver", {}))
         self.t = ck.t
         self.step_no = ck.step
 
     def write_checkpoint(self, run_dir: Path, iters, sched: dict) -> Path:
         host = self.backend.snapshot(self.state)
+        solver, solver_header = self.backend.solver_state(self.state)
         header = {"step": self.step_no, "t": self.t, "config_hash": self.config_hash(), "case": self.cfg.case,
                   "backend": self.backend.name, "neighbour_builds": int(self.state.n_builds), **sched}
-        return ckpt.save(run_dir, host, self.backend.list_positions(self.state), iters, header)
+        if solver_header:
+            header["solver"] = solver_header
+        return ckpt.save(run_dir, host, self.backend.list_positions(self.state), iters, header, solver=solver)
 
     # -- the loop ------------------------------------------------------------------------
     def run(self, run_dir: Path | None = None, argv=None, t_end: float | None = None, progress=None,
@@ -203,6 +210,8 @@ class Simulation:
         cfg = self.cfg
         t_end = cfg.time.t_end if t_end is None else t_end
         n_steps = int(math.floor(t_end / self.prm.dt + 1e-9))
+        if cfg.adaptive:  # steps until t reaches t_end; n_steps only sizes the progress bar
+            n_steps = adaptive_steps_bound(cfg, t_end)
         summary = self._summary(t_end, resume)
         iters = [] if resume is None else [int(i) for i in resume.ppe_iters]  # PPE iterations of every step
         history = outputs.ForceHistory(cfg.output.force_every)
@@ -230,14 +239,14 @@ class Simulation:
         status, message = "completed", ""
         with _StopRequest() as stop:
             try:
-                while self.step_no < n_steps:
-                    step = self._step(iters)
+                while self._more(n_steps, t_end):
+                    step = self._step(iters, t_end)
                     for g in guards:
                         g.check(self, step)
                     for w in writers:
                         if w.due(step.number, step.t):
                             w.write(self, step)
-                    if stop.signal is not None and self.step_no < n_steps:
+                    if stop.signal is not None and self._more(n_steps, t_end):
                         if run_dir is not None:
                             save_checkpoint()
                         raise KeyboardInterrupt(f"{stop.signal}")
@@ -261,8 +270,31 @@ class Simulation:
             raise RunError(message)
         return res
 
-    def _step(self, iters: list) -> outputs.Step:
+    def _more(self, n_steps: int, t_end: float) -> bool:
+        """Whether the loop takes another step: fixed dt, until n_steps; adaptive, until t_end."""
+        if self.cfg.adaptive:
+            return t_end - self.t > 1e-9 * self.cfg.dt_min
+        return self.step_no < n_steps
+
+    def _choose_dt(self, t_end: float) -> None:
+        """Adaptive time step (mps.step.adaptive_dt) from the state at self.t, set on the backend;
+        a step below mps.dt_min (other than the last one, clipped to t_end) stops the run."""
+        u = self.backend.max_fluid_speed(self.state)
+        dt, limit = adaptive_dt(self.cfg, u, self.t)
+        if dt < self.cfg.dt_min:
+            raise RunError(f"adaptive time step {dt:.3g} s ({limit} limit, fluid speed {u:.3g} m/s) below "
+                           f"mps.dt_min = {self.cfg.dt_min:.3g} s at step {self.step_no + 1}, t = {self.t:.6g} s: "
+                           f"the flow is diverging (or lower mps.dt_min)")
+        dt = last_steps(dt, t_end - self.t)
+        self.backend.set_params(self.state, with_dt(self.prm, dt))
+        s = self.dt_stats
+        s["min"], s["max"] = min(s["min"], dt), max(s["max"], dt)
+        s["limits"][limit] = s["limits"].get(limit, 0) + 1
+
+    def _step(self, iters: list, t_end: float) -> outputs.Step:
         """Advance by one dt; the backend's own divergence test is worded like the guards'."""
+        if self.cfg.adaptive:
+            self._choose_dt(t_end)
         try:
             info = advance(self.backend, self.state, self.cfg, self.t)
         except DivergenceError as e:
@@ -277,7 +309,8 @@ class Simulation:
         cfg, lat = self.cfg, self.lattice
         summary = {
             "solver": "mps", "case": cfg.case, "dim": cfg.dim, "backend": self.backend.name,
-            "dtype": str(self.backend.dtype), "particles": self.counts, "l0_m": cfg.mps.dx, "dt_s": self.prm.dt,
+            "dtype": str(self.backend.dtype), "particles": self.counts, "l0_m": cfg.mps.dx,
+            "dt_mode": cfg.mps.dt_mode, "dt_s": None if cfg.adaptive else self.prm.dt,  # adaptive: diagnostics.csv's dt
             "t_end_s": t_end, "force_scaling": (f"2D: per-metre force x tank.length = {cfg.tank.length:g} m"
                                                 if cfg.dim == 2 else "3D: whole tank"),
             "liquid_mass_kg": self.liquid_mass,
@@ -302,6 +335,10 @@ class Simulation:
             "ppe_iterations_mean": float(it.mean()), "ppe_iterations_max": int(it.max()),
             "neighbour_list_builds": int(self.state.n_builds),
         })
+        if self.cfg.adaptive and done:
+            summary["adaptive_dt"] = {"dt_min_s": self.dt_stats["min"], "dt_max_s": self.dt_stats["max"],
+                                      "dt_mean_s": (self.t - summary.get("resumed_from", {}).get("t_s", 0.0)) / done,
+                                      "steps_by_limit": self.dt_stats["limits"]}
         if resume is not None:
             summary["wall_time_note"] = f"wall time and speed of the resumed part only ({done} steps)"
 
@@ -335,7 +372,17 @@ class Simulation:
             raise
 
 
-def resume_run(run_dir: str | Path, backend="cpu", argv=None, progress=None, warn=None) -> RunResult:
+def check_size(cfg: C.Config, backend: str = "cpu", report=None) -> "preflight.Estimate":
+    """Estimate particles, memory and time from the geometry (mps.preflight), hand the line to
+    ``report`` and refuse (ConfigError, one line) a run that would not fit, before any particle is built."""
+    est = preflight.estimate(cfg, backend)
+    if report is not None:
+        report(est.line())
+    preflight.check(cfg, est)
+    return est
+
+
+def resume_run(run_dir: str | Path, backend="cpu", argv=None, progress=None, warn=None, report=None) -> RunResult:
     """Continue the run in ``run_dir`` from its newest valid checkpoint (older ones are tried when the
     newest is corrupt or incompatible; each skipped one is reported through ``warn``)."""
     run_dir = Path(run_dir)
@@ -346,6 +393,7 @@ def resume_run(run_dir: str | Path, backend="cpu", argv=None, progress=None, war
         rundir.check_kept_table(cfg.motion, run_dir)
     except rundir.RunFolderError as e:
         raise RunError(f"cannot resume {run_dir}: {e}") from None
+    check_size(cfg, backend, report)
     sim = Simulation(cfg, backend)
     warn = warn or (lambda m: print(f"mps: warning: {m}", file=sys.stderr))
     with rundir.locked(run_dir, warn=warn):  # a second run or resume into this folder is refused
@@ -358,10 +406,13 @@ def resume_run(run_dir: str | Path, backend="cpu", argv=None, progress=None, war
 
 
 def run_case(cfg: C.Config, out: str | Path | None, backend="cpu", force=False, argv=None, progress=None,
-             warn=None) -> RunResult:
+             warn=None, report=None) -> RunResult:
     """Validate everything, then create the run folder and run (nothing is written on bad input).
     The folder is locked while the run writes it: a second run into it (``--force`` or not) is
-    refused with ``sloshcase.RunFolderLocked``; a stale lock of a dead run is taken over (``warn``)."""
+    refused with ``sloshcase.RunFolderLocked``; a stale lock of a dead run is taken over (``warn``).
+    Before the particles are built, :func:`check_size` estimates the run (the line goes to ``report``)
+    and refuses one that would not fit."""
+    check_size(cfg, backend, report)
     sim = Simulation(cfg, backend)
     if out is None:
         return sim.run(None, argv=argv, progress=progress)
@@ -370,4 +421,4 @@ def run_case(cfg: C.Config, out: str | Path | None, backend="cpu", force=False, 
         return sim.run(run_dir, argv=argv, progress=progress)
 
 
-__all__ = ["Simulation", "RunError", "RunResult", "resolve_config", "run_case", "resume_run", "build_particles", "tank_motion"]
+__all__ = ["Simulation", "RunError", "RunResult", "resolve_config", "run_case", "check_size", "resume_run", "build_particles", "tank_motion"]

@@ -55,6 +55,12 @@ class StepParams:
     stab_coef: float = 1.0  # mps.stab_coef: kappa of corrected_stab's restoring term
     shift_velocity: int = 0  # mps.shift_scale: 1 = dr scales with |u| dt (Skillen et al. 2013)
     free_slip: int = 0  # mps.wall_slip: 1 = free slip (walls and dummies left out of the viscous term)
+    ppe_solver: int = 0  # mps.ppe_solver: PPE_SOLVERS (0 = Jacobi-PCG, 1 = AMG-preconditioned CG, CPU only)
+    amg_reuse: int = 5  # mps.amg_reuse: solves between AMG set-ups
+
+
+#: mps.ppe_solver -> StepParams.ppe_solver
+PPE_SOLVERS = {"pcg_jacobi": 0, "amg": 1}
 
 
 @dataclass
@@ -93,6 +99,18 @@ class Backend:
     def describe(self) -> dict:
         return {"backend": self.name, "dtype": str(self.dtype)}
 
+    def check_params(self, prm: StepParams) -> None:
+        """Raise BackendError (one line) for options this backend does not run; called before the
+        particles are built."""
+
+    def set_params(self, st, prm: StepParams) -> None:
+        """Step parameters for the next steps (the adaptive time step changes dt between steps,
+        mps.step.with_dt): the state's ``prm`` and the stages' constants ``c`` follow."""
+        from .bodies import consts
+
+        st.prm = prm
+        st.c = consts(prm)
+
     # stages (see mps.step for their order) ---------------------------------------------
     def move_walls(self, st, x_tank, v_tank): ...
     def ensure_neighbours(self, st, force: bool = False): ...
@@ -121,6 +139,14 @@ class Backend:
         raise NotImplementedError
 
     # checkpoint state ------------------------------------------------------------------
+    def solver_state(self, st) -> tuple[dict, dict]:
+        """(arrays, header entries) a checkpoint must hold to continue the PPE solver's own state
+        bit for bit (the AMG set-up); none for a stateless solver."""
+        return {}, {}
+
+    def restore_solver(self, st, arrays: dict, header: dict) -> None:
+        """Continue the PPE solver's state from :meth:`solver_state`'s output."""
+
     def list_positions(self, st) -> np.ndarray:
         """(N, 3) positions the current neighbour list was built from, in the original particle
         order: what a checkpoint stores so that a resumed run rebuilds the same list."""
