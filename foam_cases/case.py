@@ -68,6 +68,7 @@ def parameters(cfg: Config, mesh: Mesh, *, static: bool, t_end: float, write_int
         "swayAmplitude": (m.amplitude, 0.0, 0.0),  # m
         "swayOmega": 2.0 * math.pi * m.frequency,  # rad/s
         "pRefPoint": tuple(mesh.ref_point),  # m
+        "hRef": z_w,  # m, constant/hRef: p_rgh = p - rho g (z - hRef) is uniform at rest at any fill
         "fillBoxMin": (-2.0 * R, -span, -2.0 * R),
         "fillBoxMax": (2.0 * R, span, z_w),
         "waterOrigin": (0.0, 0.0, z_w),

@@ -7,7 +7,9 @@ origin on the axis at mid-length):
     A uniform Cartesian grid of cell size h over the bounding box of the circle, keeping the
     cells whose centre lies inside the circle (a stair-step approximation of the wall).  The
     z grid lines pass through the still-water level z_w = R (2 fill - 1), so that a box
-    selection (``setFields``) gives the exact discrete fill.  Every face is orthogonal: on
+    selection (``setFields``) gives the exact discrete fill, and the two cell rows either side of it
+    hold the same cells (:func:`level_contact_rows`), so the contact line lies on a vertical wall.
+    Every face is orthogonal: on
     Debian's OpenFOAM v1912 this is the kind on which ``interFoam`` is stable at rest
     (``shared/notes/openfoam-v1912.md``).
 ``ogrid``
@@ -70,6 +72,31 @@ def section_mask(radius: float, xs: np.ndarray, zs: np.ndarray) -> np.ndarray:
     return cx[:, None] ** 2 + cz[None, :] ** 2 < radius * radius
 
 
+def level_contact_rows(mask: np.ndarray, zs: np.ndarray, z_water: float) -> np.ndarray:
+    """Give the cell rows just below and just above the still level the cells of the narrowest of the
+    four rows around it (two below, two above), so that every cell of those two rows has fluid cells
+    above and below it.
+
+    interFoam's curvature is kappa = -div(n_f . S_f), n_f the unit normal interpolated from the Gauss
+    gradient of alpha; on a wall face the gradient's normal component is that of zeroGradient alpha, 0.
+    A cell of the interface rows with a wall face above or below (a stair step of the wall next to the
+    water line, where the circle's width changes) therefore gets kappa != 0 on a flat interface, and
+    the surface tension drives air currents at rest: measured, max Courant 0.10-0.12 in 0.5 s at fill
+    0.25 on the 10 mm mesh (0.0046 with sigma = 0 before constant/hRef, 4e-13 after).  With these rows
+    levelled the contact line lies on a vertical wall run, as at fill 0.5, where the rows are already
+    equal.  Only cells whose centre is inside the circle are kept; the wall moves inwards by about a
+    cell at the two contact lines."""
+    k = int(np.argmin(np.abs(zs - z_water)))  # grid line on the water line: rows k - 1 (water) and k (air)
+    if not (0 < k < zs.size - 1) or abs(zs[k] - z_water) > 1e-9 * max(1.0, abs(z_water)):
+        return mask
+    rows = range(max(0, k - 2), min(mask.shape[1], k + 2))
+    both = np.logical_and.reduce([mask[:, r] for r in rows])
+    out = mask.copy()
+    out[:, k - 1] = both
+    out[:, k] = both
+    return out
+
+
 def castellated(radius: float, length: float, fill: float, h: float, dim: int) -> Mesh:
     """Stair-step Cartesian mesh of the cylinder (see the module docstring)."""
     z_w = radius * (2.0 * fill - 1.0)
@@ -79,7 +106,7 @@ def castellated(radius: float, length: float, fill: float, h: float, dim: int) -
     else:
         ny = max(1, round(length / h))
         ys = np.linspace(-0.5 * length, 0.5 * length, ny + 1)
-    mask = section_mask(radius, xs, zs)  # (nxc, nzc)
+    mask = level_contact_rows(section_mask(radius, xs, zs), zs, z_w)  # (nxc, nzc)
     nxc, nzc = mask.shape
     nyc = ys.size - 1
     nxn, nyn = nxc + 1, nyc + 1

@@ -85,10 +85,13 @@ def smoke_test(cfg: Config, mesh: meshmod.Mesh, mesh_case: Path, dest: Path, rec
                f"reached t = {st['last_time']:.3g} s of {t_end:g} s")
         if error:
             why += f" ({error.splitlines()[0].split(';')[0]})"
+        hint = ("try --mesh castellated, the kind that holds the liquid at rest on v1912" if mesh.kind != "castellated"
+                else f"try another cell size (--set foam.cell_size=...) or foam.sigma = 0 to tell a surface-tension "
+                     f"current from a mesh one; at fill {cfg.tank.fill:g}, h = {mesh.cell_size:g} m")
         raise SmokeTestFailed(
             f"at-rest smoke test failed on the {mesh.kind} mesh: {why}. The liquid does not stay at rest on "
             f"this mesh with this OpenFOAM build, so a sway run on it would not be trustworthy "
-            f"(try --mesh castellated). Log: {dest / 'log.interFoam'}\n" + openfoam.tail(dest / "log.interFoam", 15))
+            f"({hint}). Log: {dest / 'log.interFoam'}\n" + openfoam.tail(dest / "log.interFoam", 15))
     return info
 
 
