@@ -27,6 +27,13 @@ def theory_frequency(radius: float, fill: float, g: float) -> float:
     return math.sqrt(m.kappa[0] * m.g) / (2 * math.pi)
 
 
+def box_frequency(width: float, depth: float, g: float, n: int = 1) -> float:
+    """f_n [Hz] of the rectangular tank, linear potential flow: omega_n^2 = g k_n tanh(k_n h), k_n = n pi / width
+    (SPEC section 5; width 1 m, depth 0.3 m: f_1 = 0.7582 Hz)."""
+    k = n * math.pi / width
+    return math.sqrt(g * k * math.tanh(k * depth)) / (2 * math.pi)
+
+
 def analyse(run: Run, skip_periods: float = 0.5) -> dict:
     """free_decay of the run's Fx after the stop, with the theory's f_1 and the deviation from it."""
     case = run.case

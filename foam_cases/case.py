@@ -45,7 +45,8 @@ def motion_kind(cfg: Config) -> str:
 def parameters(cfg: Config, mesh: Mesh, *, static: bool, t_end: float, write_interval: float,
                np: int = 1) -> dict:
     """Every number the template dictionaries read (``$name``), with units in the comments."""
-    R, L, h = cfg.tank.radius, cfg.tank.length, mesh.cell_size
+    L, h = cfg.tank.length, mesh.cell_size
+    R = 0.5 * max(cfg.tank.width, cfg.tank.height) if cfg.tank.shape == "box" else cfg.tank.radius  # half extent
     m, fo = cfg.motion, cfg.foam
     z_w = cfg.z_water
     span = L + 4 * h  # y extent that covers the 2D slab and the 3D tank
@@ -79,7 +80,7 @@ def parameters(cfg: Config, mesh: Mesh, *, static: bool, t_end: float, write_int
         "decompositionMethod": "simple",
         "simpleN": (max(1, np), 1, 1) if cfg.dim == 2 else (1, max(1, np), 1),
         "probesEnabled": bool(probes),
-        "probeLocations": probes or [(0.0, 0.0, -R)],
+        "probeLocations": probes or [(0.0, 0.0, -R) if cfg.tank.shape == "cylinder" else tuple(mesh.ref_point)],
         # wave gauges: probes of alpha.water at the cell centres of the vertical cell column through each
         # gauge (gauge_columns), kept in their cells as the mesh moves (fixedLocations false)
         "gaugesEnabled": bool(cfg.gauges),
@@ -161,7 +162,9 @@ def _motion_words(cfg: Config) -> str:
 def assemble(cfg: Config, mesh: Mesh, dest: Path, params: dict, msh: Path | None = None) -> None:
     """Copy the template to ``dest`` and write caseParameters (+ motion table, + mesh file)."""
     shutil.copytree(template_dir(cfg.dim), dest)
-    header = (f"case {cfg.case}: R = {cfg.tank.radius:g} m, L = {cfg.tank.length:g} m, fill = {cfg.tank.fill:g}, "
+    t = cfg.tank
+    size = f"box W = {t.width:g} m, H = {t.height:g} m" if t.shape == "box" else f"R = {t.radius:g} m"
+    header = (f"case {cfg.case}: {size}, L = {t.length:g} m, fill = {t.fill:g}, "
               f"{_motion_words(cfg)}\n"
               f"mesh {mesh.kind}, h = {mesh.cell_size:g} m, {mesh.n_cells} cells")
     (dest / "system" / "caseParameters").write_text(dictionary.write_parameters(params, header))

@@ -55,7 +55,7 @@ SECTIONS = {"tank": Tank, "motion": Motion, "fluid": Fluid, "time": Time, "foam"
 #: Sections other solvers own; accepted and (except for what the module docstring says) ignored.
 FOREIGN_SECTIONS = ("mps", "output", "initial")
 CHOICES = {
-    ("tank", "shape"): ("cylinder",),
+    ("tank", "shape"): ("cylinder", "box"),
     ("foam", "mesh"): ("castellated", "ogrid"),
     ("foam", "res"): ("coarse", "medium", "fine"),
 }
@@ -69,6 +69,8 @@ class CaseSpec:
     dim: int  # 2 (x-z slab, one cell thick) | 3
     moving: bool  # False: static mesh, motion.amplitude forced to 0
     doc: str
+    defaults: dict = field(default_factory=dict)  # merged under the user's configuration (e.g. a box [tank])
+    shape: str = "cylinder"  # the tank.shape this case needs
 
 
 CASES = {
@@ -81,6 +83,22 @@ CASES = {
     "hydrostatic_cylinder_2d": CaseSpec(
         "hydrostatic_cylinder_2d", 2, False,
         "2D cross-section at rest (static mesh): Fz must equal -(liquid weight), Fx = 0."),
+    "box_sway_2d": CaseSpec(
+        "box_sway_2d", 2, True,
+        "2D rectangular tank (the MPS box_sway: width 1 m, height 0.6 m, half full), swayed along x. "
+        "Linear theory: omega_1^2 = g k tanh(k h), k = pi / width (0.758 Hz).",
+        defaults={"tank": {"shape": "box", "width": 1.0, "height": 0.6, "length": 0.1, "fill": 0.5},
+                  "motion": {"amplitude": 0.01, "frequency": 0.7}},
+        shape="box"),
+    "faltinsen_2000_2d": CaseSpec(
+        "faltinsen_2000_2d", 2, True,
+        "Faltinsen et al. 2000 (J. Fluid Mech. 407, Fig. 7): tank breadth 1.73 m, water depth 0.6 m, tank "
+        "height 1.15 m, sway x = A sin(2 pi t / T), A = 0.032 m, T = 1.3 s; wave gauges 0.05 m from each "
+        "wall (the data's is one of them: data/faltinsen2000_sway_wave.csv).",
+        defaults={"tank": {"shape": "box", "width": 1.73, "height": 1.15, "length": 0.1, "fill": 0.6 / 1.15},
+                  "motion": {"amplitude": 0.032, "frequency": 1.0 / 1.3},
+                  "output": {"gauges": [[1.73 / 2 - 0.05], [-1.73 / 2 + 0.05]]}},
+        shape="box"),
 }
 
 
@@ -113,12 +131,21 @@ class Config(CaseConfig):  # case, tank, motion, fluid, time (sloshcase), then t
 
     @property
     def z_water(self) -> float:
-        """Still-water level [m] (origin on the tank axis): -R + fill * 2R."""
+        """Still-water level [m] (origin on the tank axis, or the box centre): -R + fill * 2R, -H/2 + fill H."""
+        if self.tank.shape == "box":
+            return self.tank.height * (self.tank.fill - 0.5)
         return self.tank.radius * (2.0 * self.tank.fill - 1.0)
+
+    @property
+    def span(self) -> float:
+        """The smallest extent of the cross-section [m]: the diameter, or min(width, height) of a box."""
+        return min(self.tank.width, self.tank.height) if self.tank.shape == "box" else 2.0 * self.tank.radius
 
     @property
     def liquid_area(self) -> float:
         """Exact liquid cross-section area [m^2] of a circle of radius R filled to depth fill * 2R."""
+        if self.tank.shape == "box":
+            return self.tank.width * self.tank.depth
         R, fill = self.tank.radius, self.tank.fill
         theta = 2.0 * math.acos(1.0 - 2.0 * fill)  # central angle of the wetted segment
         return 0.5 * R * R * (theta - math.sin(theta))
@@ -147,6 +174,7 @@ def from_dict(d: dict) -> Config:
     case = d.get("case", "cylinder_sway")
     if case not in CASES:
         raise ConfigError(f"case = {case!r}; allowed: {', '.join(CASES)}")
+    d = merge(copy.deepcopy(CASES[case].defaults), d)
     built = {}
     for name, cls in SECTIONS.items():
         built[name] = build_section(name, cls, d.get(name, {}))
@@ -189,11 +217,13 @@ def validate(cfg: Config) -> None:
     check_choices(cfg, CHOICES)  # first: "box" is refused by name before the shared ranges
     validate_shared(cfg)  # [tank], [motion], [fluid], [time]: the ranges both solvers share
     t, tm, fl, fo = cfg.tank, cfg.time, cfg.fluid, cfg.foam
-    h_max = 2 * t.radius / 8
+    _range(t.shape == cfg.spec.shape, "tank.shape", t.shape, f"'{cfg.spec.shape}' for case {cfg.case}")
+    _range(t.shape != "box" or fo.mesh == "castellated", "foam.mesh", fo.mesh, "'castellated' for a box tank")
+    h_max = cfg.span / 8
     _range(fo.cell_size == 0 or 0 < fo.cell_size <= h_max, "foam.cell_size", fo.cell_size,
-           f"0 (use foam.res) or 0 < h <= {h_max:g} m (at least 8 cells across the diameter)")
-    _range(cfg.cell_size >= 2 * t.radius / 4000, "foam.cell_size", cfg.cell_size,
-           f">= {2 * t.radius / 4000:g} m (at most 4000 cells across the diameter)")
+           f"0 (use foam.res) or 0 < h <= {h_max:g} m (at least 8 cells across the tank)")
+    _range(cfg.cell_size >= cfg.span / 4000, "foam.cell_size", cfg.cell_size,
+           f">= {cfg.span / 4000:g} m (at most 4000 cells across the tank)")
     _range(0 < fo.max_co <= 0.5, "foam.max_co", fo.max_co, "0 < maxCo <= 0.5")
     _range(0 < fo.max_alpha_co <= 0.5, "foam.max_alpha_co", fo.max_alpha_co, "0 < maxAlphaCo <= 0.5")
     _range(0 < fo.max_delta_t <= 0.1, "foam.max_delta_t", fo.max_delta_t, "0 < maxDeltaT <= 0.1 s")
@@ -209,10 +239,16 @@ def validate(cfg: Config) -> None:
            "'castellated' with output.gauges (a gauge sums alpha over a vertical cell column)")
     for p in cfg.probes:
         x, y, z = p
-        inside = math.hypot(x, z) <= t.radius * (1 + 1e-9) and (cfg.dim == 2 or abs(y) <= t.length / 2)
+        if t.shape == "box":
+            inside = abs(x) <= t.width / 2 * (1 + 1e-9) and abs(z) <= t.height / 2 * (1 + 1e-9)
+            where = f"|x| <= {t.width / 2:g} m, |z| <= {t.height / 2:g} m"
+        else:
+            inside = math.hypot(x, z) <= t.radius * (1 + 1e-9)
+            where = f"sqrt(x^2 + z^2) <= {t.radius:g} m"
+        inside = inside and (cfg.dim == 2 or abs(y) <= t.length / 2)
         if not inside:
             raise ConfigError(f"output.probes point {list(p)} is outside the tank; allowed: "
-                              f"sqrt(x^2 + z^2) <= {t.radius:g} m" + ("" if cfg.dim == 2 else f", |y| <= {t.length / 2:g} m"))
+                              + where + ("" if cfg.dim == 2 else f", |y| <= {t.length / 2:g} m"))
 
 
 # --------------------------------------------------------------------------- reading

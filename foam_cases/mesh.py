@@ -1,4 +1,5 @@
-"""Meshes of the horizontal cylinder for OpenFOAM, written as MSH 2.2 with gmsh's Python API.
+"""Meshes of the horizontal cylinder (and of a rectangular tank, :func:`box`) for OpenFOAM, written as
+MSH 2.2 with gmsh's Python API.
 
 Two kinds, both hexahedral, both with the axes of SPEC section 2 (x sway, y tank axis, z up,
 origin on the axis at mid-length):
@@ -101,12 +102,34 @@ def castellated(radius: float, length: float, fill: float, h: float, dim: int) -
     """Stair-step Cartesian mesh of the cylinder (see the module docstring)."""
     z_w = radius * (2.0 * fill - 1.0)
     xs, zs = grid_lines(radius, z_w, h)
+    mask = level_contact_rows(section_mask(radius, xs, zs), zs, z_w)  # (nxc, nzc)
+    return _cartesian(xs, zs, mask, length, h, dim, z_w, (0.0, 0.0, 0.5 * (z_w + radius)))
+
+
+def box(width: float, height: float, length: float, fill: float, h: float, dim: int) -> Mesh:
+    """Cartesian mesh of a rectangular tank, x in [-W/2, W/2], z in [-H/2, H/2] (the MPS box's axes).
+
+    Cells of about h: W / round(W / h) across; along z, round(d / h) equal cells below the still
+    level z_w = -H/2 + fill H (depth d) and round((H - d) / h) above it, so that a grid line lies on
+    the level (exact fill, no cut row) and every face is orthogonal, as on the castellated cylinder."""
+    z_w = -0.5 * height + fill * height
+    d = fill * height
+    nx = max(2, round(width / h))
+    nb, na = max(1, round(d / h)), max(1, round((height - d) / h))
+    xs = np.linspace(-0.5 * width, 0.5 * width, nx + 1)
+    zs = np.concatenate([np.linspace(-0.5 * height, z_w, nb + 1), np.linspace(z_w, 0.5 * height, na + 1)[1:]])
+    mask = np.ones((nx, nb + na), dtype=bool)
+    return _cartesian(xs, zs, mask, length, h, dim, z_w, (0.0, 0.0, 0.5 * (z_w + 0.5 * height)))
+
+
+def _cartesian(xs, zs, mask, length, h, dim, z_w, ref_target) -> Mesh:
+    """Hexahedra of the cells ``mask`` (i along x, k along z) of the x-z grid ``xs`` x ``zs``, one cell
+    thick (2D, thickness h) or extruded over the length (3D); patches walls (+ front/back in 2D)."""
     if dim == 2:
         ys = np.array([-0.5 * h, 0.5 * h])
     else:
         ny = max(1, round(length / h))
         ys = np.linspace(-0.5 * length, 0.5 * length, ny + 1)
-    mask = level_contact_rows(section_mask(radius, xs, zs), zs, z_w)  # (nxc, nzc)
     nxc, nzc = mask.shape
     nyc = ys.size - 1
     nxn, nyn = nxc + 1, nyc + 1
@@ -157,12 +180,12 @@ def castellated(radius: float, length: float, fill: float, h: float, dim: int) -
     nodes = np.stack([xs[gi], ys[gj], zs[gk]], axis=1)
 
     cz = 0.5 * (zs[:-1] + zs[1:])
-    liquid = int(np.count_nonzero(mask & (cz[None, :] < z_w)))
+    cell_area = np.diff(xs)[:, None] * np.diff(zs)[None, :]
     return Mesh(
         kind="castellated", dim=dim, cell_size=h, thickness=float(ys[-1] - ys[0]),
         nodes=nodes, hexes=remap[hexes], patches={k: remap[v] for k, v in patches.items()},
-        liquid_area=liquid * h * h, area=int(mask.sum()) * h * h,
-        ref_point=_ref_point(nodes, remap[hexes], (0.0, 0.0, 0.5 * (z_w + radius))),
+        liquid_area=float(cell_area[mask & (cz[None, :] < z_w)].sum()), area=float(cell_area[mask].sum()),
+        ref_point=_ref_point(nodes, remap[hexes], ref_target),
         cells_per_section=int(mask.sum()),
     )
 
@@ -295,6 +318,15 @@ def _clip_below(pg: np.ndarray, z0: float) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- building / writing
+def for_tank(kind: str, tank, h: float, dim: int) -> Mesh:
+    """The mesh of a ``[tank]`` section: a box (Cartesian) or the cylinder's mesh of ``kind``."""
+    if tank.shape == "box":
+        if kind != "castellated":
+            raise ValueError(f"foam.mesh = {kind!r}: a box tank has the Cartesian mesh only ('castellated')")
+        return box(tank.width, tank.height, tank.length, tank.fill, h, dim)
+    return build(kind, tank.radius, tank.length, tank.fill, h, dim)
+
+
 def build(kind: str, radius: float, length: float, fill: float, h: float, dim: int) -> Mesh:
     """The mesh of ``kind`` ("castellated" | "ogrid")."""
     if kind == "castellated":

@@ -121,7 +121,7 @@ def _run(cfg: Config, out: Path, *, smoke: bool | None, argv: list[str], timeout
     stop = openfoam.StopRequest()
     try:
         stop.__enter__()
-        mesh = meshmod.build(cfg.foam.mesh, cfg.tank.radius, cfg.tank.length, cfg.tank.fill, cfg.cell_size, dim)
+        mesh = meshmod.for_tank(cfg.foam.mesh, cfg.tank, cfg.cell_size, dim)
         log(f"[foam_cases] {cfg.case}: {mesh.kind} mesh, h = {mesh.cell_size * 1000:g} mm, {mesh.n_cells} cells"
             + (f" ({mesh.cells_per_section} per section)" if dim == 3 else ""))
         scale = cfg.tank.length / mesh.thickness if dim == 2 else 1.0
@@ -343,7 +343,7 @@ def _resume(out: Path, *, argv: list[str] | None = None, timeout: float | None =
         summary = {"case": cfg.case, "dim": cfg.dim, "mesh": cfg.foam.mesh, "cell_size_m": cfg.cell_size, "np": cfg.foam.np}
     scale = summary.get("force_scale")
     if not isinstance(scale, (int, float)):
-        mesh = meshmod.build(cfg.foam.mesh, cfg.tank.radius, cfg.tank.length, cfg.tank.fill, cfg.cell_size, cfg.dim)
+        mesh = meshmod.for_tank(cfg.foam.mesh, cfg.tank, cfg.cell_size, cfg.dim)
         scale = cfg.tank.length / mesh.thickness if cfg.dim == 2 else 1.0
         summary.update({"cells": mesh.n_cells, "force_scale": scale})
     t_wall0 = time.perf_counter()
