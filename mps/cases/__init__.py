@@ -123,6 +123,21 @@ def box_sway(cfg):
     return _box(cfg)
 
 
+@register("faltinsen_2000", {"tank": {"shape": "box", "width": 1.73, "height": 1.15, "length": 0.1, "fill": 0.6 / 1.15},
+                             "motion": {"amplitude": 0.032, "frequency": 1.0 / 1.3},
+                             "output": {"gauges": [[1.73 / 2 - 0.05], [-1.73 / 2 + 0.05]]},
+                             "mps": {"dim": 2, "dx": 0.02}, "time": {"t_end": 10.0, "output_interval": 0.1}})
+def faltinsen_2000(cfg):
+    """Faltinsen et al. 2000 (J. Fluid Mech. 407, Fig. 7), 2D: rectangular tank breadth 1.73 m,
+    still water depth 0.6 m (tank height 1.15 m), swayed x = A sin(2 pi t / T), A = 0.032 m,
+    T = 1.3 s, from rest (impulsive start, as the sine's default).  Wave gauges 0.05 m from each wall
+    (gauges.csv z_0: x = +0.815 m, z_1: x = -0.815 m; elevation in box coordinates, still level
+    z = -0.575 + 0.6 = 0.025 m).  Experiment: data/faltinsen2000_sway_wave.csv (elevation above the still
+    level, digitised by PySPH); scripts/validate_faltinsen.py scores a run against it.
+    Run: mps run faltinsen_2000 --dx 0.02 --t-end 10 --out runs/faltinsen"""
+    return _box(cfg)
+
+
 @register("dam_break", {"tank": {"shape": "box", "width": 0.584, "height": 0.35, "length": 0.1, "fill": 0.5},
                         "initial": {"kind": "column", "column_width": 0.146, "column_height": 0.292},
                         "motion": {"amplitude": 0.0}, "mps": {"dim": 2, "dx": 0.004},

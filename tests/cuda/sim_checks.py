@@ -257,6 +257,7 @@ TINY = {
     "dam_break": {"mps": {"dx": 0.03}},
     "cylinder_sway_2d": {"mps": {"dx": 0.03}},
     "box_sway": {"mps": {"dx": 0.05}},
+    "faltinsen_2000": {"mps": {"dx": 0.05}},
     "cylinder_sway": CASE_3D[1],
 }
 DEFAULT_RUNS = (("hydrostatic_cylinder", "float64"), ("dam_break", "float32"))
