@@ -41,7 +41,7 @@ class ConfigError(ValueError):
 # --------------------------------------------------------------------------- sections
 @dataclass(frozen=True)
 class Tank:
-    shape: str = "cylinder"  # "cylinder" (axis along y) | "box" (MPS only for now)
+    shape: str = "cylinder"  # "cylinder" (axis along y) | "box" (MPS; OpenFOAM 2D: box_sway_2d, faltinsen_2000_2d)
     radius: float = 0.235  # m, cylinder radius (D = 0.47 m)
     length: float = 0.94  # m, extent along y (tank axis); a 2D force is per metre times this length
     width: float = 1.0  # m, box only: extent along x
