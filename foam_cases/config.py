@@ -25,7 +25,7 @@ from sloshcase.config import (CaseConfig, ConfigError, Fluid, Motion, Tank, Time
 
 
 # [tank], [motion], [fluid], [time]: the shared sections and their one set of ranges (sloshcase),
-# read the same way by the MPS solver.  "box" tanks are MPS-only for now (refused in validate).
+# read the same way by the MPS solver.  "box" tanks: the 2D box cases only (validate checks the case's shape).
 @dataclass(frozen=True)
 class Foam:
     mesh: str = "castellated"  # "castellated" (stair-step Cartesian, stable on v1912) | "ogrid"
