@@ -93,11 +93,12 @@ CASES = {
     "faltinsen_2000_2d": CaseSpec(
         "faltinsen_2000_2d", 2, True,
         "Faltinsen et al. 2000 (J. Fluid Mech. 407, Fig. 7): tank breadth 1.73 m, water depth 0.6 m, tank "
-        "height 1.15 m, sway x = A sin(2 pi t / T), A = 0.032 m, T = 1.3 s; wave gauges 0.05 m from each "
-        "wall (the data's is one of them: data/faltinsen2000_sway_wave.csv).",
+        "height 1.15 m, sway x = A sin(2 pi t / T + pi / 2) (from rest at a crest, as PySPH's example that uses "
+        "the same data), A = 0.032 m, T = 1.3 s; wave gauges 0.05 m from the left (z_0, the data's) and "
+        "right wall (data/faltinsen2000_sway_wave.csv).",
         defaults={"tank": {"shape": "box", "width": 1.73, "height": 1.15, "length": 0.1, "fill": 0.6 / 1.15},
-                  "motion": {"amplitude": 0.032, "frequency": 1.0 / 1.3},
-                  "output": {"gauges": [[1.73 / 2 - 0.05], [-1.73 / 2 + 0.05]]}},
+                  "motion": {"amplitude": 0.032, "frequency": 1.0 / 1.3, "phase": 0.5 * math.pi},
+                  "output": {"gauges": [[-1.73 / 2 + 0.05], [1.73 / 2 - 0.05]]}},
         shape="box"),
 }
 

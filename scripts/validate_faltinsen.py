@@ -5,7 +5,7 @@
         [--reuse]
 
 Runs ``mps run faltinsen_2000`` and ``foam_cases run --case faltinsen_2000_2d`` (tank breadth 1.73 m, water
-0.6 m, A = 0.032 m, T = 1.3 s, impulsive start) into ``OUT/faltinsen_2000-<solver>-<res>/`` (``--reuse``: an
+0.6 m, A = 0.032 m, T = 1.3 s, from rest at a crest) into ``OUT/faltinsen_2000-<solver>-<res>/`` (``--reuse``: an
 existing, completed run folder is read instead of rerun), reads the wave gauges 0.05 m from each wall from
 its ``gauges.csv`` and scores the elevation above the still level against ``data/faltinsen2000_sway_wave.csv``
 over the experiment's span cut to the simulated time:
@@ -16,7 +16,8 @@ over the experiment's span cut to the simulated time:
   not a score: a positive tau means the simulation lags the data).
 
 The data do not say which wall the gauge is at, nor where their t = 0 lies against the start of the motion;
-both gauges are reported.  Prints one line per solver and gauge, and writes a markdown page.
+the cases follow PySPH's example that compares with the same data (gauge 0.05 m from the left wall, z_0;
+tank acceleration -A w^2 cos(w t), i.e. a start from rest at a crest), and both gauges are reported.  Prints one line per solver and gauge, and writes a markdown page.
 """
 from __future__ import annotations
 
@@ -34,7 +35,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "faltinsen2000_sway_wave.csv"
 STILL_DEPTH, HEIGHT = 0.6, 1.15  # m; the cases' still level in tank coordinates: -H/2 + depth
 Z_STILL = -0.5 * HEIGHT + STILL_DEPTH
-GAUGES = {"z_0": "+x wall (x = +0.815 m)", "z_1": "-x wall (x = -0.815 m)"}
+GAUGES = {"z_0": "left wall, x = -0.815 m", "z_1": "right wall, x = +0.815 m"}
 
 
 def read_data(path: Path = DATA) -> np.ndarray:
@@ -147,15 +148,16 @@ def write_report(path: Path, rows: list, a, cross=()) -> None:
     lines = [
         "# Faltinsen et al. 2000: sway, wave elevation 0.05 m from the wall",
         "",
-        "Tank breadth 1.73 m, still water depth 0.6 m, tank height 1.15 m, 2D; sway x = A sin(2 pi t / T),",
-        "A = 0.032 m, T = 1.3 s, impulsive start.  Experiment: Faltinsen et al. 2000, J. Fluid Mech. 407, Fig. 7,",
+        "Tank breadth 1.73 m, still water depth 0.6 m, tank height 1.15 m, 2D; sway x = A sin(2 pi t / T + pi/2),",
+        "A = 0.032 m, T = 1.3 s (from rest at a crest, as PySPH's sloshing_tank_horizontal.py, which uses the same data).",
+        "Experiment: Faltinsen et al. 2000, J. Fluid Mech. 407, Fig. 7,",
         "digitised by PySPH (`data/faltinsen2000_sway_wave.csv`, its header gives the provenance).",
         "",
         "Metrics over the data's span cut to the simulated time: relative L2 = ||eta_sim - eta_exp|| / ||eta_exp||",
         "(simulation interpolated onto the data's times), correlation = Pearson's r; best lagged correlation = the",
         "largest r with the simulation shifted by tau, |tau| <= T/2 (a phase diagnostic; tau > 0: the simulation lags).",
-        "The data say neither which wall the gauge is at nor where their t = 0 lies against the start of the motion",
-        "(the cases start impulsively, x = A sin(2 pi t / T)): both gauges are listed.",
+        "The data say neither which wall the gauge is at nor where their t = 0 lies against the start of the motion;",
+        "z_0 is the left wall, where PySPH's example reads it; both gauges are listed.",
         "",
         f"Command: `{' '.join([Path(sys.executable).name, 'scripts/validate_faltinsen.py', *sys.argv[1:]])}`",
         "",

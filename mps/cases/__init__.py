@@ -124,16 +124,19 @@ def box_sway(cfg):
 
 
 @register("faltinsen_2000", {"tank": {"shape": "box", "width": 1.73, "height": 1.15, "length": 0.1, "fill": 0.6 / 1.15},
-                             "motion": {"amplitude": 0.032, "frequency": 1.0 / 1.3},
-                             "output": {"gauges": [[1.73 / 2 - 0.05], [-1.73 / 2 + 0.05]]},
+                             "motion": {"amplitude": 0.032, "frequency": 1.0 / 1.3, "phase": 0.5 * np.pi},
+                             "output": {"gauges": [[-1.73 / 2 + 0.05], [1.73 / 2 - 0.05]]},
                              "mps": {"dim": 2, "dx": 0.02}, "time": {"t_end": 10.0, "output_interval": 0.1}})
 def faltinsen_2000(cfg):
     """Faltinsen et al. 2000 (J. Fluid Mech. 407, Fig. 7), 2D: rectangular tank breadth 1.73 m,
-    still water depth 0.6 m (tank height 1.15 m), swayed x = A sin(2 pi t / T), A = 0.032 m,
-    T = 1.3 s, from rest (impulsive start, as the sine's default).  Wave gauges 0.05 m from each wall
-    (gauges.csv z_0: x = +0.815 m, z_1: x = -0.815 m; elevation in box coordinates, still level
-    z = -0.575 + 0.6 = 0.025 m).  Experiment: data/faltinsen2000_sway_wave.csv (elevation above the still
-    level, digitised by PySPH); scripts/validate_faltinsen.py scores a run against it.
+    still water depth 0.6 m (tank height 1.15 m), swayed x = A sin(2 pi t / T + pi / 2), A = 0.032 m,
+    T = 1.3 s: from rest at a crest, tank acceleration -A w^2 cos(w t), as in PySPH's
+    sloshing_tank_horizontal.py example, which compares with the same digitised data (the data do not
+    state the start; the impulsive sine lags them by 0.22-0.35 s, BENCHMARKS.md).  Wave gauges 0.05 m
+    from each wall (gauges.csv z_0: x = -0.815 m, the left wall, where PySPH's example reads the data's
+    gauge; z_1: x = +0.815 m; elevation in box coordinates, still level z = -0.575 + 0.6 = 0.025 m).
+    Experiment: data/faltinsen2000_sway_wave.csv (elevation above the still level, digitised by PySPH);
+    scripts/validate_faltinsen.py scores a run against it.
     Run: mps run faltinsen_2000 --dx 0.02 --t-end 10 --out runs/faltinsen"""
     return _box(cfg)
 

@@ -34,7 +34,8 @@ def test_box_cases_configuration():
     f = config.from_dict({"case": "faltinsen_2000_2d"})
     assert (f.tank.width, f.tank.height, f.tank.depth) == pytest.approx((1.73, 1.15, 0.6))
     assert f.motion.amplitude == 0.032 and 1 / f.motion.frequency == pytest.approx(1.3)
-    assert f.gauges == ((pytest.approx(0.815), 0.0), (pytest.approx(-0.815), 0.0))
+    assert f.gauges == ((pytest.approx(-0.815), 0.0), (pytest.approx(0.815), 0.0))
+    assert f.motion.phase == pytest.approx(math.pi / 2)  # from rest at a crest
     assert f.z_water == pytest.approx(0.025)
 
 
