@@ -1,4 +1,5 @@
-"""Meshes of the horizontal cylinder for OpenFOAM, written as MSH 2.2 with gmsh's Python API.
+"""Meshes of the horizontal cylinder (and of a rectangular tank, :func:`box`) for OpenFOAM, written as
+MSH 2.2 with gmsh's Python API.
 
 Two kinds, both hexahedral, both with the axes of SPEC section 2 (x sway, y tank axis, z up,
 origin on the axis at mid-length):
@@ -7,7 +8,9 @@ origin on the axis at mid-length):
     A uniform Cartesian grid of cell size h over the bounding box of the circle, keeping the
     cells whose centre lies inside the circle (a stair-step approximation of the wall).  The
     z grid lines pass through the still-water level z_w = R (2 fill - 1), so that a box
-    selection (``setFields``) gives the exact discrete fill.  Every face is orthogonal: on
+    selection (``setFields``) gives the exact discrete fill, and the two cell rows either side of it
+    hold the same cells (:func:`level_contact_rows`), so the contact line lies on a vertical wall.
+    Every face is orthogonal: on
     Debian's OpenFOAM v1912 this is the kind on which ``interFoam`` is stable at rest
     (``shared/notes/openfoam-v1912.md``).
 ``ogrid``
@@ -70,16 +73,63 @@ def section_mask(radius: float, xs: np.ndarray, zs: np.ndarray) -> np.ndarray:
     return cx[:, None] ** 2 + cz[None, :] ** 2 < radius * radius
 
 
+def level_contact_rows(mask: np.ndarray, zs: np.ndarray, z_water: float) -> np.ndarray:
+    """Give the cell rows just below and just above the still level the cells of the narrowest of the
+    four rows around it (two below, two above), so that every cell of those two rows has fluid cells
+    above and below it.
+
+    interFoam's curvature is kappa = -div(n_f . S_f), n_f the unit normal interpolated from the Gauss
+    gradient of alpha; on a wall face the gradient's normal component is that of zeroGradient alpha, 0.
+    A cell of the interface rows with a wall face above or below (a stair step of the wall next to the
+    water line, where the circle's width changes) therefore gets kappa != 0 on a flat interface, and
+    the surface tension drives air currents at rest: measured, max Courant 0.10-0.12 in 0.5 s at fill
+    0.25 on the 10 mm mesh (0.0046 with sigma = 0 before constant/hRef, 4e-13 after).  With these rows
+    levelled the contact line lies on a vertical wall run, as at fill 0.5, where the rows are already
+    equal.  Only cells whose centre is inside the circle are kept; the wall moves inwards by about a
+    cell at the two contact lines."""
+    k = int(np.argmin(np.abs(zs - z_water)))  # grid line on the water line: rows k - 1 (water) and k (air)
+    if not (0 < k < zs.size - 1) or abs(zs[k] - z_water) > 1e-9 * max(1.0, abs(z_water)):
+        return mask
+    rows = range(max(0, k - 2), min(mask.shape[1], k + 2))
+    both = np.logical_and.reduce([mask[:, r] for r in rows])
+    out = mask.copy()
+    out[:, k - 1] = both
+    out[:, k] = both
+    return out
+
+
 def castellated(radius: float, length: float, fill: float, h: float, dim: int) -> Mesh:
     """Stair-step Cartesian mesh of the cylinder (see the module docstring)."""
     z_w = radius * (2.0 * fill - 1.0)
     xs, zs = grid_lines(radius, z_w, h)
+    mask = level_contact_rows(section_mask(radius, xs, zs), zs, z_w)  # (nxc, nzc)
+    return _cartesian(xs, zs, mask, length, h, dim, z_w, (0.0, 0.0, 0.5 * (z_w + radius)))
+
+
+def box(width: float, height: float, length: float, fill: float, h: float, dim: int) -> Mesh:
+    """Cartesian mesh of a rectangular tank, x in [-W/2, W/2], z in [-H/2, H/2] (the MPS box's axes).
+
+    Cells of about h: W / round(W / h) across; along z, round(d / h) equal cells below the still
+    level z_w = -H/2 + fill H (depth d) and round((H - d) / h) above it, so that a grid line lies on
+    the level (exact fill, no cut row) and every face is orthogonal, as on the castellated cylinder."""
+    z_w = -0.5 * height + fill * height
+    d = fill * height
+    nx = max(2, round(width / h))
+    nb, na = max(1, round(d / h)), max(1, round((height - d) / h))
+    xs = np.linspace(-0.5 * width, 0.5 * width, nx + 1)
+    zs = np.concatenate([np.linspace(-0.5 * height, z_w, nb + 1), np.linspace(z_w, 0.5 * height, na + 1)[1:]])
+    mask = np.ones((nx, nb + na), dtype=bool)
+    return _cartesian(xs, zs, mask, length, h, dim, z_w, (0.0, 0.0, 0.5 * (z_w + 0.5 * height)))
+
+
+def _cartesian(xs, zs, mask, length, h, dim, z_w, ref_target) -> Mesh:
+    """Hexahedra of the cells ``mask`` (i along x, k along z) of the x-z grid ``xs`` x ``zs``, one cell
+    thick (2D, thickness h) or extruded over the length (3D); patches walls (+ front/back in 2D)."""
     if dim == 2:
         ys = np.array([-0.5 * h, 0.5 * h])
     else:
         ny = max(1, round(length / h))
         ys = np.linspace(-0.5 * length, 0.5 * length, ny + 1)
-    mask = section_mask(radius, xs, zs)  # (nxc, nzc)
     nxc, nzc = mask.shape
     nyc = ys.size - 1
     nxn, nyn = nxc + 1, nyc + 1
@@ -130,12 +180,12 @@ def castellated(radius: float, length: float, fill: float, h: float, dim: int) -
     nodes = np.stack([xs[gi], ys[gj], zs[gk]], axis=1)
 
     cz = 0.5 * (zs[:-1] + zs[1:])
-    liquid = int(np.count_nonzero(mask & (cz[None, :] < z_w)))
+    cell_area = np.diff(xs)[:, None] * np.diff(zs)[None, :]
     return Mesh(
         kind="castellated", dim=dim, cell_size=h, thickness=float(ys[-1] - ys[0]),
         nodes=nodes, hexes=remap[hexes], patches={k: remap[v] for k, v in patches.items()},
-        liquid_area=liquid * h * h, area=int(mask.sum()) * h * h,
-        ref_point=_ref_point(nodes, remap[hexes], (0.0, 0.0, 0.5 * (z_w + radius))),
+        liquid_area=float(cell_area[mask & (cz[None, :] < z_w)].sum()), area=float(cell_area[mask].sum()),
+        ref_point=_ref_point(nodes, remap[hexes], ref_target),
         cells_per_section=int(mask.sum()),
     )
 
@@ -268,6 +318,15 @@ def _clip_below(pg: np.ndarray, z0: float) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- building / writing
+def for_tank(kind: str, tank, h: float, dim: int) -> Mesh:
+    """The mesh of a ``[tank]`` section: a box (Cartesian) or the cylinder's mesh of ``kind``."""
+    if tank.shape == "box":
+        if kind != "castellated":
+            raise ValueError(f"foam.mesh = {kind!r}: a box tank has the Cartesian mesh only ('castellated')")
+        return box(tank.width, tank.height, tank.length, tank.fill, h, dim)
+    return build(kind, tank.radius, tank.length, tank.fill, h, dim)
+
+
 def build(kind: str, radius: float, length: float, fill: float, h: float, dim: int) -> Mesh:
     """The mesh of ``kind`` ("castellated" | "ogrid")."""
     if kind == "castellated":

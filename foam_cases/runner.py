@@ -85,10 +85,13 @@ def smoke_test(cfg: Config, mesh: meshmod.Mesh, mesh_case: Path, dest: Path, rec
                f"reached t = {st['last_time']:.3g} s of {t_end:g} s")
         if error:
             why += f" ({error.splitlines()[0].split(';')[0]})"
+        hint = ("try --mesh castellated, the kind that holds the liquid at rest on v1912" if mesh.kind != "castellated"
+                else f"try another cell size (--set foam.cell_size=...) or foam.sigma = 0 to tell a surface-tension "
+                     f"current from a mesh one; at fill {cfg.tank.fill:g}, h = {mesh.cell_size:g} m")
         raise SmokeTestFailed(
             f"at-rest smoke test failed on the {mesh.kind} mesh: {why}. The liquid does not stay at rest on "
             f"this mesh with this OpenFOAM build, so a sway run on it would not be trustworthy "
-            f"(try --mesh castellated). Log: {dest / 'log.interFoam'}\n" + openfoam.tail(dest / "log.interFoam", 15))
+            f"({hint}). Log: {dest / 'log.interFoam'}\n" + openfoam.tail(dest / "log.interFoam", 15))
     return info
 
 
@@ -118,7 +121,7 @@ def _run(cfg: Config, out: Path, *, smoke: bool | None, argv: list[str], timeout
     stop = openfoam.StopRequest()
     try:
         stop.__enter__()
-        mesh = meshmod.build(cfg.foam.mesh, cfg.tank.radius, cfg.tank.length, cfg.tank.fill, cfg.cell_size, dim)
+        mesh = meshmod.for_tank(cfg.foam.mesh, cfg.tank, cfg.cell_size, dim)
         log(f"[foam_cases] {cfg.case}: {mesh.kind} mesh, h = {mesh.cell_size * 1000:g} mm, {mesh.n_cells} cells"
             + (f" ({mesh.cells_per_section} per section)" if dim == 3 else ""))
         scale = cfg.tank.length / mesh.thickness if dim == 2 else 1.0
@@ -340,7 +343,7 @@ def _resume(out: Path, *, argv: list[str] | None = None, timeout: float | None =
         summary = {"case": cfg.case, "dim": cfg.dim, "mesh": cfg.foam.mesh, "cell_size_m": cfg.cell_size, "np": cfg.foam.np}
     scale = summary.get("force_scale")
     if not isinstance(scale, (int, float)):
-        mesh = meshmod.build(cfg.foam.mesh, cfg.tank.radius, cfg.tank.length, cfg.tank.fill, cfg.cell_size, cfg.dim)
+        mesh = meshmod.for_tank(cfg.foam.mesh, cfg.tank, cfg.cell_size, cfg.dim)
         scale = cfg.tank.length / mesh.thickness if cfg.dim == 2 else 1.0
         summary.update({"cells": mesh.n_cells, "force_scale": scale})
     t_wall0 = time.perf_counter()
