@@ -119,6 +119,10 @@ SCHEMES = {
     # issue 11's best measured set (2D): corrected gradient with the CMPS repulsion taken from the
     # neighbourhood minimum, OPS shifting A = 0.02, collisions on
     "corrected_ops": {"gradient": "corrected_stab", "shift": "ops", "shift_coef": 0.02, "collision": True},
+    # the same with half the restoring term (mps.stab_coef = 0.5): at 10 mm less damped, quieter at
+    # rest and with the small waves' correlation above 0.97; worse at 20 mm (BENCHMARKS.md, session 4)
+    "corrected_ops_k05": {"gradient": "corrected_stab", "shift": "ops", "shift_coef": 0.02, "collision": True,
+                          "stab_coef": 0.5},
 }
 
 
