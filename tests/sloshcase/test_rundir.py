@@ -102,7 +102,10 @@ def test_two_real_mps_runs_into_one_folder(tmp_path):
     first = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=ENV)
     try:
         t0 = time.time()
-        while not (run / rundir.LOCK_NAME).exists():  # the first has validated and taken the folder
+        lock = run / rundir.LOCK_NAME
+        # the first has validated and taken the folder: the lock exists *and* names its holder (the
+        # file is created, then locked, then written; a SIGSTOP in between left "pid ?" to read)
+        while not (lock.exists() and f'"pid": {first.pid}' in lock.read_text()):
             assert first.poll() is None and time.time() - t0 < 120, first.communicate()
             time.sleep(0.01)
         first.send_signal(signal.SIGSTOP)
