@@ -7,6 +7,8 @@ z up); a 3D result is sliced at mid-length (|y| < 2 l0 for particles).
 """
 from __future__ import annotations
 
+import os
+
 import math
 import re
 from pathlib import Path
@@ -82,7 +84,18 @@ _BAR = {"vertical": True, "position_x": 0.86, "position_y": 0.15, "height": 0.7,
         "color": "black", "title_font_size": 12, "label_font_size": 11}
 
 
+def headless_vtk() -> bool:
+    """On a machine without a display, make VTK open its EGL (off-screen) window directly: by
+    default it tries X first and prints ``vtkXOpenGLRenderWindow ... bad X server connection``
+    before falling back to EGL.  An explicit VTK_DEFAULT_OPENGL_WINDOW is left alone.  True when set."""
+    if os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"):
+        return False
+    os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
+    return True
+
+
 def _render_pyvista(path_in, path_out, solver, title, radius, x_shift):
+    headless_vtk()
     import pyvista as pv
 
     pv.OFF_SCREEN = True

@@ -218,3 +218,25 @@ def test_snapshot_fallback_renderer(runs_dir, tmp_path):
         out = snapshots.render(entries[-1][1], tmp_path / f"{solver}.png", solver, solver, 0.235,
                                x_shift=0.01, use_pyvista=False)
         _assert_not_blank(out)
+
+
+def test_pyvista_snapshot_on_a_headless_machine_prints_no_x_warning(runs_dir, tmp_path):
+    """Issue 13: `make` printed `vtkXOpenGLRenderWindow ... bad X server connection` for every
+    pyvista snapshot on a machine without a display.  Rendered in a fresh interpreter without
+    DISPLAY, the snapshot must be written and stderr must not mention X."""
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("pyvista")
+    from compare import snapshots
+
+    entries = snapshots.read_pvd(runs_dir / "mps_f1_dx10" / "snapshots.pvd")
+    out = tmp_path / "mps.png"
+    code = ("from pathlib import Path; from compare import snapshots; "
+            f"snapshots.render(Path({str(entries[-1][1])!r}), Path({str(out)!r}), 'mps', 'mps', 0.235, use_pyvista=True)")
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY", "VTK_DEFAULT_OPENGL_WINDOW")}
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    assert r.returncode == 0, r.stderr
+    assert "X server" not in r.stderr and "XOpenGL" not in r.stderr, r.stderr
+    _assert_not_blank(out)
