@@ -289,6 +289,23 @@ def _snapshot_rows(primary, fs, d: Path, cfg):
     return sorted(rows.items())
 
 
+#: report pages that other make targets write beside this one (reports/<name>/...): validation
+#: gallery (`make validate`) and the MPS free-decay table (`make damping`)
+SIBLINGS = (("validate", "Validation against experiments (`make validate`)"),
+            ("damping", "MPS free decay per scheme (`make damping`)"))
+
+
+def sibling_reports(out: Path) -> list[tuple[str, str]]:
+    """(title, relative link) of the sibling report pages that exist next to ``out``."""
+    found = []
+    for name, title in SIBLINGS:
+        d = out.parent / name
+        for page in sorted(d.glob("*.md")) if d.is_dir() else ():
+            label = title if page.name == "index.md" else f"{title}: {page.stem}"
+            found.append((label, f"../{name}/{page.name}"))
+    return found
+
+
 def sweep_page(scores, studies, out: Path, runs: list[Run], config: dict | None):
     lines = ["# Sloshing validation: frequency sweep", ""]
     cfg = config or (runs[0].config if runs else None)
@@ -328,6 +345,9 @@ def sweep_page(scores, studies, out: Path, runs: list[Run], config: dict | None)
             ["f [Hz]", "solver", "observed order", "GCI fine", "verdict"],
             [[f"{s['frequency_hz']:g}", s["solver"], _fmt(s["order"], ".2f"), f"{100 * s['gci_fine']:.2f} %",
               f"**{s['verdict']}**"] for s in studies]), ""]
+    others = sibling_reports(out)
+    if others:
+        lines += ["## Other reports", "", *[f"* [{title}]({rel})" for title, rel in others], ""]
     lines += ["## Runs", "", md_table(PROV_HEAD, provenance_rows(runs)), ""]
     md = "\n".join(lines)
     (out / "index.md").write_text(md)

@@ -240,3 +240,18 @@ def test_pyvista_snapshot_on_a_headless_machine_prints_no_x_warning(runs_dir, tm
     assert r.returncode == 0, r.stderr
     assert "X server" not in r.stderr and "XOpenGL" not in r.stderr, r.stderr
     _assert_not_blank(out)
+
+
+def test_sweep_page_links_the_validation_and_damping_pages(runs_dir, tmp_path):
+    """Issue 13: the gallery pages (`make validate`) and the free-decay table (`make damping`),
+    written beside the sweep's folder, are linked from its index; none are listed when absent."""
+    out = tmp_path / "reports" / "coarse"
+    report.build([runs_dir], out)
+    assert "Other reports" not in (out / "index.md").read_text()
+    (tmp_path / "reports" / "validate").mkdir()
+    (tmp_path / "reports" / "validate" / "faltinsen_2000.md").write_text("# F\n")
+    (tmp_path / "reports" / "damping").mkdir()
+    (tmp_path / "reports" / "damping" / "index.md").write_text("# D\n")
+    report.build([runs_dir], out)
+    md = (out / "index.md").read_text()
+    assert "(../validate/faltinsen_2000.md)" in md and "(../damping/index.md)" in md
