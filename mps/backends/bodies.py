@@ -379,8 +379,6 @@ def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwa
         return
     gx = 0.0
     gz = 0.0
-    wx = 0.0
-    wz = 0.0
     mxx = 0.0
     mxz = 0.0
     mzz = 0.0
@@ -404,9 +402,6 @@ def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwa
         g = gradient_coef_diff(p[i], p[j], r2, w)
         gx += g * dx
         gz += g * dz
-        if ptype[j] != FLUID:
-            wx += g * dx
-            wz += g * dz
         mxx += w * dx * dx / r2
         mxz += w * dx * dz / r2
         mzz += w * dz * dz / r2
@@ -414,12 +409,13 @@ def pressure_correct_difference(i, pos, vel, p, ptype, ptr, idx, c, pos_out, fwa
         sz += w * dz / r2
         if p[j] < pmin:
             pmin = p[j] + 0.0
-        q = (psi + min(max(p[j], 0.0), pcap)) * w / r2
-        qx += q * dx
-        qz += q * dz
-        if ptype[j] != FLUID:
-            qwx += q * dx
-            qwz += q * dz
+        if c.gradient == 4:  # corrected_pair's restoring term only
+            q = (psi + min(max(p[j], 0.0), pcap)) * w / r2
+            qx += q * dx
+            qz += q * dz
+            if ptype[j] != FLUID:
+                qwx += q * dx
+                qwz += q * dz
     n0 = c.n0
     if c.gradient >= 2:
         cxx, cxz, czz = corrective_inverse_2d(mxx / n0, mxz / n0, mzz / n0, c.dim, c.fallback_det)
