@@ -74,6 +74,9 @@ class MPS:
     #                            nothing, eq. 5 as is) | "dirichlet" (they count as P = 0 neighbours; bodies.ppe_row)
     viscous: str = "laplacian"  # "laplacian": nu <lap u> of eq. (5) (the paper) | "central": pairwise-central form
     #                             nu visc_scale sum_j ((u_j - u_i).e_ij) e_ij W, which dissipates 2 mu e:e (kernels.central_viscous_coef)
+    wall_pressure: str = "solved"  # wall pressure of the force integral and the probes: "solved" (the wall rows of the
+    #                                PPE; with eq. (4) the force is its exact reaction) | "fluid": the kernel-weighted
+    #                                mean of the fluid neighbours' P + rho (g - a).(r_w - r_j) (bodies.wall_pressure_fluid)
     max_estimated_hours: float = 720.0  # h, refuse a run whose time estimate (mps.preflight) is longer (0 = no limit)
     energy_jump: float = 1.0  # -, stop if the fluid's kinetic energy rises faster than this times
     #                           P_ref = M (g + A omega^2) u_ref over 10 steps (0 = no check; see mps/run.py)
@@ -112,6 +115,7 @@ CHOICES = {
     ("mps", "wall_slip"): ("no_slip", "free_slip"),
     ("mps", "viscous"): ("laplacian", "central"),
     ("mps", "ppe_void"): ("neumann", "dirichlet"),
+    ("mps", "wall_pressure"): ("solved", "fluid"),
     ("mps", "shift_scale"): ("constant", "velocity"),
 }
 
@@ -184,7 +188,30 @@ class Config(CaseConfig):  # case, tank, motion, fluid, time (sloshcase), then t
         h = self.fluid_depth
         if self.initial.kind == "column":
             h = max(h, self.initial.column_height)
-        return math.sqrt(2.0 * self.fluid.g * h) + self.tank_motion.speed_bound()
+        return math.sqrt(2.0 * self.fluid.g * h) + self.tank_speed_bound
+
+    @property
+    def pivot_reach(self) -> float:
+        """Largest distance from motion.pivot to a point of the tank [m] (0 without pitch): the lever arm
+        of the rotation's wall speed and acceleration."""
+        if not self.tank_motion.has_pitch:
+            return 0.0
+        px, pz = (float(v) for v in self.motion.pivot)
+        t = self.tank
+        if t.shape == "cylinder":
+            return t.radius + math.hypot(px, pz)
+        return max(math.hypot(sx * t.width / 2 - px, sz * t.height / 2 - pz) for sx in (-1, 1) for sz in (-1, 1))
+
+    @property
+    def tank_speed_bound(self) -> float:
+        """A bound of the wall speed [m/s]: the translation's plus max |pitch rate| x pivot_reach."""
+        return self.tank_motion.speed_bound() + self.tank_motion.rotation_bounds()[1] * self.pivot_reach
+
+    @property
+    def tank_accel_bound(self) -> float:
+        """A bound of the wall acceleration [m/s^2]: the translation's plus (max |alpha| + max omega^2) x reach."""
+        _, om, al = self.tank_motion.rotation_bounds()
+        return self.tank_motion.accel_bound() + (al + om * om) * self.pivot_reach
 
     @property
     def tank_motion(self):
@@ -286,9 +313,6 @@ def validate(cfg: Config) -> None:
         if not (isinstance(p, list) and len(p) == 3 and all(isinstance(c, (int, float)) and not isinstance(c, bool) for c in p)):
             raise ConfigError(f"output.probes entry {p!r}: expected [x, y, z] in metres")
         _check_probe(cfg, [float(c) for c in p])
-    if cfg.motion.kind == "table" and cfg.tank_motion.has_heave:
-        raise ConfigError(f"motion.table = {cfg.motion.table!r}: a non-zero z column (heave) is not supported by the "
-                          "MPS solver yet (it moves the tank along x only); drop the column or use the OpenFOAM case")
     _range(m2.dt_max >= 0, "mps.dt_max", m2.dt_max, ">= 0 s (0 = automatic)")
     _range(m2.dt_min >= 0, "mps.dt_min", m2.dt_min, ">= 0 s (0 = automatic)")
     if cfg.adaptive:

@@ -32,7 +32,7 @@ def power_bound(cfg: C.Config, mass: float) -> float:
     u_ref = sqrt(2 g h) + A omega (Config.velocity_scale).  A rise of kinetic energy faster than
     mps.energy_jump * P_ref over CHECK_EVERY steps is energy out of nothing: a blow-up.  Measured on
     the 2D and 3D runs of BENCHMARKS.md the largest legitimate rise is under 5 % of this bound."""
-    return mass * (cfg.fluid.g + cfg.tank_motion.accel_bound()) * cfg.velocity_scale  # A omega^2 for a sine
+    return mass * (cfg.fluid.g + cfg.tank_accel_bound) * cfg.velocity_scale  # A omega^2 for a sine
 
 
 def during_step(err: DivergenceError, step: int, t: float) -> Diverged:

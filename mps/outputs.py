@@ -29,7 +29,7 @@ from .diagnostics.front import surge_front
 from .diagnostics.gauges import surface_elevation
 from .io.vtk import write_pvd, write_vtu
 from .physics.kernels import FLUID, WALL
-from .step import StepInfo
+from .step import StepInfo, rigid_state
 
 BUFFER = 1 << 16  # bytes of write buffer of the CSV files
 
@@ -217,7 +217,8 @@ def probe_stencils(cfg, host0) -> list[tuple[np.ndarray, np.ndarray]]:
 
 
 class ProbesCsv(CsvWriter):
-    """probes.csv: wall pressure [Pa] at each output.probes point (only when points are listed)."""
+    """probes.csv: wall pressure [Pa] at each output.probes point (only when points are listed): the
+    solved wall pressure, or with mps.wall_pressure = "fluid" the one taken from the fluid side."""
 
     name = "probes.csv"
 
@@ -229,12 +230,24 @@ class ProbesCsv(CsvWriter):
     def header(self):
         return "t," + ",".join(f"p_{k}" for k in range(len(self.stencils))) + "\n"
 
-    def pressures(self, host) -> list[float]:
-        return [float(np.dot(host.p[i], w)) for i, w in self.stencils]
+    def pressures(self, p) -> list[float]:
+        """Probe values from the per-particle pressures ``p`` (original order)."""
+        return [float(np.dot(p[i], w)) for i, w in self.stencils]
 
     def row(self, sim, step):
-        ps = self.pressures(sim.backend.snapshot(sim.state))
+        # the wall pressures the force integral reads: solved, or from the fluid side (mps.wall_pressure)
+        ps = self.pressures(sim.backend.output_pressure(sim.state))
         return f"{step.t:.9g}," + ",".join(f"{v:.9g}" for v in ps) + "\n"
+
+
+def tank_frame(sim, pos, x_tank: float, t: float | None):
+    """(positions, x offset) for the diagnostics that work in tank coordinates (gauges, front): a sway
+    keeps the positions and passes the tank's offset x_tank - x(0) (as before); a motion table with
+    heave or pitch turns the positions into tank coordinates (RigidState.to_tank) and passes 0."""
+    mo = sim.cfg.tank_motion
+    if t is not None and (mo.has_heave or mo.has_pitch):
+        return rigid_state(sim.cfg, t).to_tank(pos), 0.0
+    return pos, x_tank - mo.x0
 
 
 class GaugesCsv(CsvWriter):
@@ -252,14 +265,14 @@ class GaugesCsv(CsvWriter):
     def header(self):
         return "t," + ",".join(f"z_{k}" for k in range(len(self.gauges))) + "\n"
 
-    def elevations(self, sim, x_tank: float) -> list[float]:
+    def elevations(self, sim, x_tank: float, t: float | None = None) -> list[float]:
         h = sim.backend.snapshot(sim.state)
         fluid = h.ptype == FLUID
-        return surface_elevation(h.pos[fluid], self.gauges, sim.cfg.mps.dx, sim.cfg.dim,
-                                 x_tank - sim.cfg.tank_motion.x0)
+        pos, off = tank_frame(sim, h.pos[fluid], x_tank, t)
+        return surface_elevation(pos, self.gauges, sim.cfg.mps.dx, sim.cfg.dim, off)
 
     def row(self, sim, step):
-        zs = self.elevations(sim, step.info.x_tank)
+        zs = self.elevations(sim, step.info.x_tank, step.t)
         return f"{step.t:.9g}," + ",".join(f"{v:.9g}" for v in zs) + "\n"
 
 
@@ -280,8 +293,8 @@ class FrontCsv(CsvWriter):
     def row(self, sim, step):
         h = sim.backend.snapshot(sim.state)
         t = sim.cfg.tank
-        xf = surge_front(h.pos[h.ptype == FLUID], sim.cfg.mps.dx, t.width, t.height,
-                         step.info.x_tank - sim.cfg.tank_motion.x0)
+        pos, off = tank_frame(sim, h.pos[h.ptype == FLUID], step.info.x_tank, step.t)
+        xf = surge_front(pos, sim.cfg.mps.dx, t.width, t.height, off)
         return f"{step.t:.9g},{xf:.9g}\n"
 
 

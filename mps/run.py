@@ -40,7 +40,7 @@ from .backends.base import DivergenceError, HostParticles
 from .cases import get_case
 from .guards import CHECK_EVERY, PPE_STALL_STEPS, default_guards, during_step, power_bound  # noqa: F401 (re-exported)
 from .physics.kernels import DUMMY, FLUID, WALL
-from .step import (adaptive_dt, adaptive_steps_bound, advance, initial_velocity, last_steps, step_params, tank_motion,
+from .step import (adaptive_dt, adaptive_steps_bound, advance, initial_velocity, last_steps, rigid_state, step_params, tank_motion,
                    with_dt)
 
 
@@ -86,6 +86,10 @@ def build_particles(cfg: C.Config):
     vel = np.zeros_like(pos)
     v0 = initial_velocity(cfg)
     vel[nf:, 0] = v0
+    if cfg.tank_motion.has_heave or cfg.tank_motion.has_pitch:  # the rigid velocity of each wall point at t = 0
+        _, _, vx, vz, _, _, om, px, pz = rigid_state(cfg, 0.0).walls
+        vel[nf:, 0] = vx + om * (pos[nf:, 2] - pz)
+        vel[nf:, 2] = vz - om * (pos[nf:, 0] - px)
     if lay.velocity is not None:
         vel[:nf] = lay.velocity
     z_top = pos[:nf, 2].max() + 0.5 * cfg.mps.dx

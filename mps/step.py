@@ -1,7 +1,8 @@
 """One MPS time step, in the order of Tian & Wan 2019 Fig. 1 (semi-implicit).
 
     t -> t + dt:
-    1. walls and dummies move rigidly to x_tank(t + dt), velocity v_tank(t + dt)
+    1. walls and dummies move rigidly to the tank's place at t + dt (sway x_tank; a motion table's
+       heave and pitch about motion.pivot: mps.physics.motion.RigidState), with its velocity
     2. explicit prediction of fluid velocity: u* = u + dt (nu lap u + g)        (eqs. 2, 5)
     3. (optional) collision model on u*
     4. explicit move: r* = r + dt u*
@@ -49,6 +50,7 @@ from .backends.base import PPE_SOLVERS, StepParams
 from .config import Config
 from .backends.bodies import GRADIENTS, SHIFTS
 from .physics.lattice import LatticeConstants
+from .physics.motion import RigidState
 
 DUMMY_MODES = {"hydrostatic": 0, "parent": 1, "zero": 2}
 
@@ -70,6 +72,7 @@ def step_params(cfg: Config) -> tuple[StepParams, LatticeConstants]:
         viscous_central=int(m.viscous == "central"), visc_scale=lc.central_scale,
         surface_offset=m.surface_offset * m.dx,
         void_dirichlet=int(m.ppe_void == "dirichlet"), lap_full=lc.lap_scale * lc.n0_lap,
+        wall_pressure_fluid=int(m.wall_pressure == "fluid"),
     )
     return prm, lc
 
@@ -95,8 +98,8 @@ def advance(backend, st, cfg: Config, t: float) -> StepInfo:
     """Advance the state ``st`` of ``backend`` from t to t + dt (stages 1-9 above)."""
     prm: StepParams = st.prm
     t1 = t + prm.dt
-    x, v, a = tank_motion(cfg, t1)
-    backend.move_walls(st, x - cfg.tank_motion.x0, v)  # 1 (the walls were built where the tank is at t = 0)
+    rig = rigid_state(cfg, t1)
+    backend.move_walls(st, rig.walls)  # 1 (the walls were built where the tank is at t = 0)
     backend.ensure_neighbours(st)  # positions since the last list: within skin / 2
     backend.predict(st, (0.0, 0.0, -prm.g))  # 2
     if prm.collision:
@@ -108,17 +111,40 @@ def advance(backend, st, cfg: Config, t: float) -> StepInfo:
         backend.surface_values(st)  # 6b Dirichlet values P_s = offset |dP/dn| (mps.surface_offset)
     backend.assemble_ppe(st)  # 7
     iters, res = backend.solve_ppe(st)
-    backend.finish_pressure(st, a)
+    backend.finish_pressure(st, rig.accel)
+    if prm.wall_pressure_fluid:
+        backend.wall_pressure(st, rig.accel)  # 7b the wall pressures the force and the probes read (mps.wall_pressure)
     backend.correct(st)  # 8
     if prm.shift_mode:
         backend.shift(st)  # 8b particle shifting (mps.shift; off in the paper's scheme)
-    f, fw = backend.tank_force(st)  # 9
-    if not reaction_force_exact(prm):
-        # the pressure part of the reaction sum needs an antisymmetric gradient: the wall-pressure
-        # integral replaces it; the reactions that stay exact (viscous, collisions and the restoring
-        # term of corrected_pair, all pairwise) are in f, since fwall carries no gradient part then
-        f = fw + f
-    return StepInfo(t=t1, x_tank=x, force=f, force_wall_pressure=fw, ppe_iters=iters, ppe_residual=res, dt=prm.dt)
+    f = tank_force(backend, st, rig)  # 9
+    return StepInfo(t=t1, x_tank=rig.x, force=f[0], force_wall_pressure=f[1], ppe_iters=iters, ppe_residual=res, dt=prm.dt)
+
+
+def rigid_state(cfg: Config, t: float) -> RigidState:
+    """The tank's rigid motion at t (sway, and a motion table's heave and pitch about motion.pivot)."""
+    return RigidState(cfg.tank_motion, cfg.motion.pivot, t)
+
+
+def tank_force(backend, st, rig: RigidState | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(force on the tank, wall-pressure integral) of the state, from the backend's terms (fp: the
+    gradient's wall reactions, fv: viscous and collision reactions, fw: the wall-pressure integral).
+
+    * eq. (4)'s gradient, solved wall pressure: the reaction sum fp + fv (exact, module docstring);
+    * a gradient without an exact reaction: its pressure part is the wall integral, fw + fp + fv (fp
+      is then only corrected_pair's antisymmetric restoring term, zero for the others);
+    * mps.wall_pressure = "fluid": fw is the integral of the fluid-side wall pressure and takes the
+      place of the gradient's pressure reaction: fw + fv (+ corrected_pair's fp).
+    """
+    prm = st.prm
+    fp, fv, fw = backend.tank_force(st)
+    if rig is not None:
+        fw = rig.rotate(fw)  # the wall normals are the tank frame's: the integral turns with the tank
+    if reaction_force_exact(prm):
+        f = (fw if prm.wall_pressure_fluid else fp) + fv
+    else:
+        f = fw + fp + fv
+    return f, fw
 
 
 def reaction_force_exact(prm: StepParams) -> bool:
@@ -154,7 +180,11 @@ def adaptive_dt(cfg: Config, u_fluid: float, t: float) -> tuple[float, str]:
     same steps as the uninterrupted one.
     """
     m = cfg.mps
-    u = max(float(u_fluid), abs(tank_motion(cfg, t)[1]), 1e-12)
+    mo = cfg.tank_motion
+    u_tank = abs(mo.state(t)[1])
+    if mo.has_heave or mo.has_pitch:  # the wall's fastest point: translation plus rotation about the pivot
+        u_tank = math.hypot(u_tank, mo.heave(t)[1]) + abs(mo.pitch(t)[1]) * cfg.pivot_reach
+    u = max(float(u_fluid), u_tank, 1e-12)
     limits = {"courant": m.courant_max * m.dx / u, "viscous": VISCOUS_LIMIT * m.dx ** 2 / cfg.fluid.nu,
               "dt_max": cfg.dt_max}
     if m.collision:

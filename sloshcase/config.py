@@ -27,7 +27,7 @@ import copy
 import dataclasses
 import math
 import tomllib
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -68,9 +68,11 @@ class Motion:
     stop_time: float = 0.0  # s, 0 = sway forever; > 0: the tank stops at its first crest after this time
     #                         (velocity zero there) and stays put: a free-decay run (natural frequency)
     phase: float = 0.0  # rad, phase of the sine; pi/2 = start at rest at a crest (x(0) = A, v(0) = 0)
-    table: str = ""  # kind = "table": CSV with a header t,x[,z] (s, m, m), >= 4 rows, strictly increasing t,
-    #                  covering [0, time.t_end]; a relative path is relative to the case file (or the current
-    #                  directory for --set); cubic-spline interpolated (sloshcase.motion.TableMotion)
+    table: str = ""  # kind = "table": CSV with a header t,x[,z][,pitch] (s, m, m, degrees), >= 4 rows, strictly
+    #                  increasing t, covering [0, time.t_end]; a relative path is relative to the case file (or the
+    #                  current directory for --set); cubic-spline interpolated (sloshcase.motion.TableMotion)
+    pivot: list = field(default_factory=lambda: [0.0, 0.0], hash=False)  # m, (x, z) of the pitch axis (parallel to y) in tank
+    #                  coordinates at t = 0 (a table's pitch column turns the tank about it; sloshcase.motion)
 
 
 @dataclass(frozen=True)
@@ -201,6 +203,10 @@ def validate_shared(s: Any) -> None:
     check(m.stop_time == 0 or m.stop_time >= m.ramp_time, "motion.stop_time", m.stop_time,
           f"0 (never) or >= motion.ramp_time = {m.ramp_time:g} s")
     check(-2 * math.pi <= m.phase <= 2 * math.pi, "motion.phase", m.phase, "-2 pi <= phase <= 2 pi rad")
+    piv = m.pivot
+    if not (isinstance(piv, list) and len(piv) == 2 and all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                           and math.isfinite(v) for v in piv)):
+        raise ConfigError(f"motion.pivot = {piv!r}: expected [x, z] in metres (two finite numbers)")
     if m.kind == "table":
         validate_table(s)
     else:
@@ -212,6 +218,11 @@ def validate_shared(s: Any) -> None:
     check(tm.output_interval >= 0, "time.output_interval", tm.output_interval, ">= 0 s (0 = no snapshots)")
 
 
+#: the largest pitch angle a motion table may reach [degrees] (a sanity bound: sloshing tanks in the
+#: literature pitch by 2-10 degrees)
+MAX_PITCH_DEG = 30.0
+
+
 def validate_table(s: Any) -> None:
     """``motion.kind = "table"``: the table reads (one-line MotionError -> ConfigError otherwise), covers
     [0, time.t_end] and keeps the tank's excursion |x(t) - x(0)| below the sway limit; the sine's
@@ -220,7 +231,7 @@ def validate_table(s: Any) -> None:
     from . import motion as _motion
 
     m, t, tm = s.motion, s.tank, s.time
-    check(m.table != "", "motion.table", m.table, "a CSV file path (t,x[,z]) when motion.kind = 'table'")
+    check(m.table != "", "motion.table", m.table, "a CSV file path (t,x[,z][,pitch]) when motion.kind = 'table'")
     for key, val in (("ramp_time", m.ramp_time), ("stop_time", m.stop_time), ("phase", m.phase)):
         check(val == 0.0, f"motion.{key}", val, "0 with motion.kind = 'table' (put the motion itself in the table)")
     try:
@@ -231,6 +242,14 @@ def validate_table(s: Any) -> None:
         raise ConfigError(f"motion.table = {m.table!r}: starts at t = {tab.t0:g} s; it must start at t <= 0")
     if tab.t1 < tm.t_end:
         raise ConfigError(f"motion.table = {m.table!r}: ends at t = {tab.t1:g} s, before time.t_end = {tm.t_end:g} s")
+    if tab.has_pitch:
+        th0 = tab.pitch(0.0)[0]
+        if abs(th0) > 1e-12:
+            raise ConfigError(f"motion.table = {m.table!r}: pitch at t = 0 is {math.degrees(th0):g} degrees; it must be 0 "
+                              f"(the tank starts upright, the liquid level)")
+        big = math.degrees(tab.rotation_bounds()[0])
+        if not big < MAX_PITCH_DEG:
+            raise ConfigError(f"motion.table = {m.table!r}: pitch reaches {big:g} degrees; allowed: < {MAX_PITCH_DEG:g}")
     exc = tab.excursion(tm.t_end)
     half = "tank.radius" if t.shape == "cylinder" else "tank.width / 2"
     if not exc < t.sway_half_extent:

@@ -19,10 +19,17 @@ rest at a crest (x(0) = A, v(0) = 0), a smooth start without a ramp.  phi = 0 gi
 former expressions (adding 0.0 is exact), so existing configurations give bit-identical motions.
 
 Any other prescribed motion is a table (``[motion] kind = "table"``, :class:`TableMotion`): a CSV
-of t, x (and optionally z) interpolated by a not-a-knot cubic spline; velocity and acceleration
-are its first and second derivatives (C2 inside the table).  :func:`from_config` gives the one
-motion object both solvers, the judge and the OpenFOAM table writer evaluate: ``state(t)`` ->
-(x, v, a) along the sway axis, ``heave(t)`` -> (z, w, a_z).
+of t, x (and optionally z and pitch) interpolated by a not-a-knot cubic spline; velocity and
+acceleration are its first and second derivatives (C2 inside the table).  :func:`from_config` gives
+the one motion object both solvers, the judge and the OpenFOAM table writer evaluate: ``state(t)``
+-> (x, v, a) along the sway axis, ``heave(t)`` -> (z, w, a_z), ``pitch(t)`` -> (theta, theta',
+theta'') [rad, rad/s, rad/s^2].
+
+Pitch.  The table's ``pitch`` column is an angle in degrees (as OpenFOAM's tabulated6DoFMotion
+writes it), a right-handed rotation about the +y axis (the tank axis of the cylinder) through the
+point ``motion.pivot`` = (x_p, z_p) of the tank at t = 0: a tank point at r (tank coordinates)
+is at  p + d(t) + R(theta) (r - p)  with d = (x - x(0), z - z(0)) and
+R(theta) = [[cos, sin], [-sin, cos]] in (x, z), so a positive pitch lowers the +x end.
 
 The tank's reference position is x(0): a solver places the tank there at t = 0 and moves it by
 x(t) - x(0) (``offset(t)``); since a constant translation changes nothing physical, a table or a
@@ -138,6 +145,17 @@ class SineMotion:
     def has_heave(self):
         return False
 
+    def pitch(self, t):
+        """(theta, theta', theta''): a sine is a sway only."""
+        return 0.0, 0.0, 0.0
+
+    @property
+    def has_pitch(self):
+        return False
+
+    def rotation_bounds(self):
+        return 0.0, 0.0, 0.0
+
     def speed_bound(self):
         """A bound of |v| [m/s] (A omega, the former velocity scale)."""
         return self.amplitude * 2 * math.pi * self.frequency
@@ -210,8 +228,8 @@ class _Spline:
         return y, dy, ddy
 
 
-TABLE_COLUMNS = ("t", "x", "z")  # s, m, m
-ROTATION_COLUMNS = ("roll", "pitch", "yaw")
+TABLE_COLUMNS = ("t", "x", "z", "pitch")  # s, m, m, degrees
+ROTATION_COLUMNS = ("roll", "yaw")  # not supported (a 2D section and the cylinder's sway plane have pitch only)
 
 
 def read_table(path, key="motion.table"):
@@ -225,12 +243,12 @@ def read_table(path, key="motion.table"):
     except OSError as e:
         raise MotionError(f"{where}: cannot read the file ({e.strerror})") from None
     if not lines:
-        raise MotionError(f"{where}: empty table (expected a header t,x[,z] and at least 4 rows)")
+        raise MotionError(f"{where}: empty table (expected a header t,x[,z][,pitch] and at least 4 rows)")
     rows = list(csv.reader(lines))
     header = [c.strip().lower() for c in rows[0]]
     for c in header:
         if c in ROTATION_COLUMNS:
-            raise MotionError(f"{where}: column '{c}': rotations are not supported yet (columns allowed: "
+            raise MotionError(f"{where}: column '{c}': only pitch (about the y axis) is supported (columns allowed: "
                               f"{', '.join(TABLE_COLUMNS)})")
         if c not in TABLE_COLUMNS:
             raise MotionError(f"{where}: unknown column {c!r} in the header; allowed: {', '.join(TABLE_COLUMNS)}")
@@ -238,7 +256,7 @@ def read_table(path, key="motion.table"):
         raise MotionError(f"{where}: a column appears twice in the header {','.join(header)}")
     for need in ("t", "x"):
         if need not in header:
-            raise MotionError(f"{where}: missing column '{need}' (header: {','.join(header)}; needed: t, x; optional: z)")
+            raise MotionError(f"{where}: missing column '{need}' (header: {','.join(header)}; needed: t, x; optional: z, pitch)")
     cols = {c: [] for c in header}
     for n, row in enumerate(rows[1:], start=2):
         if len(row) != len(header):
@@ -262,18 +280,21 @@ def read_table(path, key="motion.table"):
 
 
 class TableMotion:
-    """A tabulated motion: x(t) (and z(t)) through a not-a-knot cubic spline of the table's rows;
+    """A tabulated motion: x(t) (and z(t), pitch(t)) through a not-a-knot cubic spline of the table's rows;
     v and a are the spline's derivatives.  Interpolation error of a smooth motion with row spacing
     h: O(h^4) in x, O(h^3) in v, O(h^2) in a (a table of A sin(omega t) at h = 5 ms, omega = 7.5
     rad/s: about 1e-10 m, 1e-7 m/s, 1e-4 m/s^2; tests/sloshcase/test_motion_table.py)."""
 
     kind = "table"
 
-    def __init__(self, t, x, z=None, source=""):
+    def __init__(self, t, x, z=None, source="", pitch=None):
         self.source = source
         self.t0, self.t1 = float(t[0]), float(t[-1])
         self._x = _Spline(t, x)
         self._z = _Spline(t, z) if z is not None and any(v != 0.0 for v in z) else None
+        # pitch: degrees in the file, radians here
+        self._p = (_Spline(t, [math.radians(v) for v in pitch]) if pitch is not None and any(v != 0.0 for v in pitch)
+                   else None)
         self.x0 = self.position(0.0)
         self._t = list(t)
         self._vmax = self._amax = None
@@ -281,7 +302,7 @@ class TableMotion:
     @classmethod
     def from_csv(cls, path, key="motion.table"):
         cols = read_table(path, key)
-        return cls(cols["t"], cols["x"], cols.get("z"), source=str(path))
+        return cls(cols["t"], cols["x"], cols.get("z"), source=str(path), pitch=cols.get("pitch"))
 
     def position(self, t):
         return self._x(t)[0]
@@ -302,6 +323,26 @@ class TableMotion:
     def has_heave(self):
         return self._z is not None
 
+    def pitch(self, t):
+        """(theta, dtheta/dt, d2theta/dt2) [rad, rad/s, rad/s^2] of the table's pitch column (zeros without one)."""
+        if self._p is None:
+            return 0.0, 0.0, 0.0
+        return self._p(t)
+
+    @property
+    def has_pitch(self):
+        return self._p is not None
+
+    def rotation_bounds(self):
+        """(max |theta|, max |theta'|, max |theta''|) over the table [rad, rad/s, rad/s^2] (8 samples per
+        row interval; zeros without a pitch column)."""
+        if self._p is None:
+            return 0.0, 0.0, 0.0
+        if getattr(self, "_rot", None) is None:
+            vals = [self._p(t) for t in self._samples()]
+            self._rot = tuple(max(abs(v[k]) for v in vals) for k in range(3))
+        return self._rot
+
     def _samples(self, t_end=None, per_interval=8):
         t1 = self.t1 if t_end is None else min(self.t1, t_end)
         ts = [ti for ti in self._t if ti <= t1]
@@ -313,22 +354,24 @@ class TableMotion:
         return out
 
     def speed_bound(self):
-        """max |v| [m/s] over the table (8 samples per row interval; computed once)."""
+        """max |v| [m/s] of the translation (x, and z with a z column) over the table (8 samples per row
+        interval; computed once)."""
         if self._vmax is None:
-            self._vmax = max(abs(self._x(t)[1]) for t in self._samples())
+            self._vmax = max(math.hypot(self._x(t)[1], self.heave(t)[1]) for t in self._samples())
         return self._vmax
 
     def accel_bound(self):
-        """max |a| [m/s^2] over the table (a is piecewise linear: its row values bound it)."""
+        """max |a| [m/s^2] of the translation over the table (a is piecewise linear: its row values bound it)."""
         if self._amax is None:
-            self._amax = max(abs(self._x(t)[2]) for t in self._samples())
+            self._amax = max(math.hypot(self._x(t)[2], self.heave(t)[2]) for t in self._samples())
         return self._amax
 
     def excursion(self, t_end):
         return max(abs(self.offset(t)) for t in self._samples(t_end))
 
     def describe(self):
-        return f"table {self.source} ({len(self._t)} rows, t = {self.t0:g} .. {self.t1:g} s{', with z' if self.has_heave else ''})"
+        extra = (", with z" if self.has_heave else "") + (", with pitch" if self.has_pitch else "")
+        return f"table {self.source} ({len(self._t)} rows, t = {self.t0:g} .. {self.t1:g} s{extra})"
 
 
 _TABLES = {}

@@ -62,6 +62,7 @@ class StepParams:
     visc_scale: float = 0.0  # its lattice constant 2 / sum_j W x^2 z^2 / r^2 (LatticeConstants.central_scale) [1/m^2]
     ppe_solver: int = 0  # mps.ppe_solver: PPE_SOLVERS (0 = Jacobi-PCG, 1 = AMG-preconditioned CG, CPU only)
     amg_reuse: int = 5  # mps.amg_reuse: solves between AMG set-ups
+    wall_pressure_fluid: int = 0  # mps.wall_pressure: 1 = force and probes read the wall pressure from the fluid side
 
 
 #: mps.ppe_solver -> StepParams.ppe_solver
@@ -117,7 +118,7 @@ class Backend:
         st.c = consts(prm)
 
     # stages (see mps.step for their order) ---------------------------------------------
-    def move_walls(self, st, x_tank, v_tank): ...
+    def move_walls(self, st, wm): ...  # wm = mps.physics.motion.RigidState.walls
     def ensure_neighbours(self, st, force: bool = False): ...
     def predict(self, st, g_vec): ...
     def collide(self, st): ...
@@ -126,10 +127,12 @@ class Backend:
     def surface_values(self, st): ...  # Dirichlet values of the surface particles (mps.surface_offset > 0)
     def assemble_ppe(self, st): ...
     def solve_ppe(self, st) -> tuple[int, float]: ...
-    def finish_pressure(self, st, a_tank): ...
+    def finish_pressure(self, st, mo): ...  # mo = RigidState.accel
     def correct(self, st): ...
     def shift(self, st): ...  # particle shifting, run by mps.step only when mps.shift != "none"
-    def tank_force(self, st) -> tuple[np.ndarray, np.ndarray]: ...
+    def wall_pressure(self, st, mo): ...  # fluid-side wall pressures (mps.wall_pressure = "fluid")
+    def output_pressure(self, st) -> np.ndarray: ...  # host P in original order, walls from the fluid side if chosen
+    def tank_force(self, st) -> tuple[np.ndarray, np.ndarray, np.ndarray]: ...  # (gradient reaction, viscous + collisions, wall integral)
 
     # diagnostics (what the run loop reads every output step; host scalars) -------------
     def kinetic_energy(self, st) -> float:

@@ -35,7 +35,8 @@ from numba import njit
 from .jitcache import drop_stale
 from ..physics.kernels import (
     DUMMY, FLUID, WALL, central_viscous_coef, collision_impulse, corrective_inverse_2d, divergence_term, gradient_coef,
-    gradient_coef_diff, hydrostatic_extrapolation, is_surface, laplacian_coef, ppe_source, shift_cap,
+    gradient_coef_diff, fluid_side_term, hydrostatic_extrapolation, is_surface, laplacian_coef, ppe_source, rigid_acceleration,
+    shift_cap,
     surface_dirichlet, surface_term, wall_is_dry, weight,
 )
 
@@ -77,15 +78,23 @@ body = njit(inline="always", cache=True)
 
 # ----------------------------------------------------------------------------- motion
 @body
-def move_walls(i, pos, vel, ptype, ref, x_tank, v_tank):
-    """Rigid sway of wall and dummy particles: r = r_ref + (x_tank, 0, 0), u = (v_tank, 0, 0)."""
+def move_walls(i, pos, vel, ptype, ref, wm):
+    """Rigid motion of wall and dummy particles (mps.physics.motion.RigidState.walls): with
+    wm = (d_x, d_z, v_x, v_z, cos, sin, omega, p_x, p_z) and r' = R(theta) (r_ref - p),
+    r = (p + d) + r', u = (v_x + omega z', 0, v_z - omega x').  A sway (cos 1, sin 0, omega 0,
+    p 0) gives r = r_ref + (d_x, 0, d_z) and u = (v_x, 0, v_z) exactly."""
     if ptype[i] != FLUID:
-        pos[i, 0] = ref[i, 0] + x_tank
+        dx, dz, vx, vz, cth, sth, om, px, pz = wm
+        rx = ref[i, 0] - px
+        rz = ref[i, 2] - pz
+        xr = cth * rx + sth * rz
+        zr = cth * rz - sth * rx
+        pos[i, 0] = (px + dx) + xr
         pos[i, 1] = ref[i, 1]
-        pos[i, 2] = ref[i, 2]
-        vel[i, 0] = v_tank
+        pos[i, 2] = (pz + dz) + zr
+        vel[i, 0] = vx + om * zr
         vel[i, 1] = 0.0
-        vel[i, 2] = 0.0
+        vel[i, 2] = vz - om * xr
 
 
 @body
@@ -383,18 +392,55 @@ def finish_surface(i, p, ptype, surf, ps):
 
 
 @body
-def finish_dummy(i, p, ptype, parent, pos, c, ax):
+def finish_dummy(i, p, ptype, parent, pos, c, mo):
     """Dummy pressure (after :func:`finish_surface` has run for every particle): mode 0 hydrostatic
-    extrapolation from its wall particle (tank acceleration ``ax``), 1 the wall's value, 2 zero."""
+    extrapolation from its wall particle (with the acceleration of the tank at that wall particle,
+    ``mo`` = RigidState.accel), 1 the wall's value, 2 zero."""
     if ptype[i] == DUMMY:
         w = parent[i]
         if c.dummy_mode == 0:
-            p[i] = hydrostatic_extrapolation(p[w], c.rho, 0.0, -c.g, ax, pos[i, 0] - pos[w, 0],
+            awx, awz = rigid_acceleration(mo[0], mo[1], mo[2], mo[3], mo[4], mo[5], pos[w, 0], pos[w, 2])
+            p[i] = hydrostatic_extrapolation(p[w], c.rho, 0.0, -c.g - awz, awx, pos[i, 0] - pos[w, 0],
                                              pos[i, 2] - pos[w, 2])
         elif c.dummy_mode == 1:
             p[i] = p[w]
         else:
             p[i] = 0.0
+
+
+@body
+def wall_pressure_fluid(i, pos, p, ptype, ptr, idx, c, mo, pw):
+    """mps.wall_pressure = "fluid": the pressure of wall particle i seen from the fluid side,
+
+        pw_i = max(0, sum_j W_ij [P_j + rho (g - a_i).(r_i - r_j)] / sum_j W_ij)   (j fluid, r < re),
+
+a_i the tank's acceleration at the wall particle (``mo`` = RigidState.accel),
+
+    0 with no fluid neighbour (dry); other particles copy their own P.  Only the tank force's
+    wall-pressure integral and the probes read it: the step itself keeps the solved P of the wall rows.
+    Why: a wall row of the PPE that has only one or two surface neighbours gives its wall particle the
+    impulse that stops an approaching fluid particle in one step (docs/accuracy-search.md, session 4:
+    8-27 kPa spikes where the hydrostatic pressure is below 1 kPa); its fluid neighbours do not see it."""
+    if ptype[i] != WALL:
+        pw[i] = p[i]
+        return
+    awx, awz = rigid_acceleration(mo[0], mo[1], mo[2], mo[3], mo[4], mo[5], pos[i, 0], pos[i, 2])
+    num = 0.0
+    den = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = idx[k]
+        if ptype[j] != FLUID:
+            continue
+        dx = pos[i, 0] - pos[j, 0]
+        dy = pos[i, 1] - pos[j, 1]
+        dz = pos[i, 2] - pos[j, 2]
+        w = weight(math.sqrt(dx * dx + dy * dy + dz * dz), c.re_n)
+        if w == 0.0:
+            continue
+        num += w * fluid_side_term(p[j], c.rho, -c.g - awz, awx, dx, dz)
+        den += w
+    v = num / den if den > 0.0 else 0.0
+    pw[i] = v if v > 0.0 else 0.0
 
 
 # ----------------------------------------------------------------------------- correction

@@ -37,6 +37,7 @@ class CPUState:
         self.diag = np.ones(n, f)
         self.rhs = np.zeros(n, f)
         self.ps = np.zeros(n, f)  # Dirichlet values of the surface particles (mps.surface_offset)
+        self.pw = self.p.copy()  # wall pressures from the fluid side (mps.wall_pressure = "fluid")
         self.pos_at_list = self.pos.copy()
         self.ptr = None
         self.idx = None
@@ -117,8 +118,8 @@ class CPUBackend(Backend):
                              parent=st.parent.copy(), normal=st.normal.copy(), area=st.area.copy())
 
     # -- stages --------------------------------------------------------------------------
-    def move_walls(self, st, x_tank, v_tank):
-        K.move_walls(st.pos, st.vel, st.ptype, st.ref, float(x_tank), float(v_tank))
+    def move_walls(self, st, wm):
+        K.move_walls(st.pos, st.vel, st.ptype, st.ref, tuple(float(v) for v in wm))
 
     def ensure_neighbours(self, st, force=False):
         """Rebuild the list when forced or when any particle moved more than skin/2 since the last
@@ -211,8 +212,14 @@ class CPUBackend(Backend):
         st.amg_source = (diag, vals, ptr, idx)
         st.amg_age = 0
 
-    def finish_pressure(self, st, a_tank):
-        K.finish_pressure(st.p, st.ptype, st.surf, st.ps, st.parent, st.pos, st.c, float(a_tank))
+    def finish_pressure(self, st, mo):
+        K.finish_pressure(st.p, st.ptype, st.surf, st.ps, st.parent, st.pos, st.c, tuple(float(v) for v in mo))
+
+    def wall_pressure(self, st, mo):
+        K.wall_pressure_fluid(st.pos, st.p, st.ptype, st.ptr, st.idx, st.c, tuple(float(v) for v in mo), st.pw)
+
+    def output_pressure(self, st):
+        return (st.pw if st.prm.wall_pressure_fluid else st.p).copy()
 
     def correct(self, st):
         correct = K.pressure_correct_difference if st.c.gradient else K.pressure_correct
@@ -224,15 +231,17 @@ class CPUBackend(Backend):
         st.pos, st.pos_tmp = st.pos_tmp, st.pos
 
     def tank_force(self, st):
-        """Force of the liquid on the tank [N, or N/m in 2D]: the reaction of the wall terms of the
-        pressure gradient and of the viscous Laplacian on the fluid particles (see mps.step)."""
+        """Terms of the force of the liquid on the tank [N, or N/m in 2D] (mps.step combines them): the
+        reaction of the wall terms of the pressure gradient, that of the viscous term and the collisions,
+        and the wall-pressure integral (of the fluid-side wall pressure with mps.wall_pressure = "fluid")."""
         p = st.prm
         fp = st.fwall[st.fluid].sum(axis=0, dtype=np.float64) * p.volume
         fv = st.fvisc[st.fluid].sum(axis=0, dtype=np.float64) * (-p.rho * p.volume)
         fv -= st.dv_coll[st.fluid].sum(axis=0, dtype=np.float64) * (p.rho * p.volume / p.dt)
         wall = st.area > 0
-        fw = (st.p[wall, None] * st.area[wall, None] * st.normal[wall]).sum(axis=0, dtype=np.float64)
-        return fp + fv, fw
+        pr = st.pw if p.wall_pressure_fluid else st.p
+        fw = (pr[wall, None] * st.area[wall, None] * st.normal[wall]).sum(axis=0, dtype=np.float64)
+        return fp, fv, fw
 
     def kinetic_energy(self, st):
         v = st.vel[st.fluid]

@@ -120,9 +120,9 @@ def max_displacement(pos, ref):
 
 
 @njit(parallel=True, cache=True)
-def move_walls(pos, vel, ptype, ref, x_tank, v_tank):
+def move_walls(pos, vel, ptype, ref, wm):
     for i in prange(pos.shape[0]):
-        B.move_walls(i, pos, vel, ptype, ref, x_tank, v_tank)
+        B.move_walls(i, pos, vel, ptype, ref, wm)
 
 
 @njit(parallel=True, cache=True)
@@ -168,12 +168,18 @@ def assemble_ppe(pos, vel, ptype, surf, n, ptr, idx, c, ps, diag, vals, rhs):
 
 
 @njit(parallel=True, cache=True)
-def finish_pressure(p, ptype, surf, ps, parent, pos, c, ax):
+def finish_pressure(p, ptype, surf, ps, parent, pos, c, mo):
     """Surface and negative pressures first (every particle), then the dummies, which read them."""
     for i in prange(p.shape[0]):
         B.finish_surface(i, p, ptype, surf, ps)
     for i in prange(p.shape[0]):
-        B.finish_dummy(i, p, ptype, parent, pos, c, ax)
+        B.finish_dummy(i, p, ptype, parent, pos, c, mo)
+
+
+@njit(parallel=True, cache=True)
+def wall_pressure_fluid(pos, p, ptype, ptr, idx, c, mo, pw):
+    for i in prange(pos.shape[0]):
+        B.wall_pressure_fluid(i, pos, p, ptype, ptr, idx, c, mo, pw)
 
 
 @njit(parallel=True, cache=True)

@@ -156,6 +156,9 @@ class CUDAState:
         self.d_diag = dev(np.ones(n), f)
         self.d_rhs = dev(z1, f)
         self.d_ps = dev(z1, f)  # Dirichlet values of the surface particles (mps.surface_offset)
+        # wall pressures from the fluid side (mps.wall_pressure = "fluid"): slot order, recomputed every
+        # step after the PPE from that step's P (so never permuted)
+        self.d_pw = dev(h.p, f)
         # permutation buffers (the second copy of every persistent array)
         self.spare = {k: cuda.device_array_like(getattr(self, k)) for k in (
             "d_pos", "d_vel", "d_ref", "d_normal", "d_fvisc", "d_dvc", "d_fwall",
@@ -376,8 +379,8 @@ class CUDABackend(Backend):
         st.version += 1
 
     # -- stages ------------------------------------------------------------------------
-    def move_walls(self, st, x_tank, v_tank):
-        self._launch(self.K.move_walls, st.size)(st.d_pos, st.d_vel, st.d_ptype, st.d_ref, float(x_tank), float(v_tank))
+    def move_walls(self, st, wm):
+        self._launch(self.K.move_walls, st.size)(st.d_pos, st.d_vel, st.d_ptype, st.d_ref, tuple(float(v) for v in wm))
         st.version += 1
 
     def predict(self, st, g_vec):
@@ -438,10 +441,19 @@ class CUDABackend(Backend):
         st.version += 1
         return int(scal[self.CK.IT]), float(scal[self.CK.RES])
 
-    def finish_pressure(self, st, a_tank):
+    def finish_pressure(self, st, mo):
         self._launch(self.K.finish_surface, st.size)(st.d_p, st.d_ptype, st.d_surf, st.d_ps)
-        self._launch(self.K.finish_dummies, st.size)(st.d_p, st.d_ptype, st.d_parent, st.d_pos, st.c, float(a_tank))
+        self._launch(self.K.finish_dummies, st.size)(st.d_p, st.d_ptype, st.d_parent, st.d_pos, st.c,
+                                                     tuple(float(v) for v in mo))
         st.version += 1
+
+    def wall_pressure(self, st, mo):
+        self._launch(self.K.wall_pressure_fluid, st.size)(st.d_pos, st.d_p, st.d_ptype, st.d_ptr, st.d_idx, st.c,
+                                                          tuple(float(v) for v in mo), st.d_pw)
+        st.version += 1
+
+    def output_pressure(self, st):
+        return self.host_array(st, "pw" if st.prm.wall_pressure_fluid else "p")
 
     def correct(self, st):
         kernel = self.K.pressure_correct_difference if st.c.gradient else self.K.pressure_correct
@@ -461,18 +473,20 @@ class CUDABackend(Backend):
         hit = st._cache.get("sums")
         if hit is not None and hit[0] == st.version:
             return hit[1]
-        v = self._reduce(st, (st.d_ptype, st.d_surf, st.d_fwall, st.d_fvisc, st.d_dvc, st.d_p, st.d_area,
+        pr = st.d_pw if st.prm.wall_pressure_fluid else st.d_p  # the wall integral's pressure
+        v = self._reduce(st, (st.d_ptype, st.d_surf, st.d_fwall, st.d_fvisc, st.d_dvc, pr, st.d_area,
                               st.d_normal, st.d_vel), self.K.force_partial, self._ops_force, self.CK.NFORCE, st.size)
         st._cache["sums"] = (st.version, v)
         return v
 
     def tank_force(self, st):
-        """Force of the liquid on the tank (as CPUBackend.tank_force): reaction formula, wall integral."""
+        """Terms of the force of the liquid on the tank (as CPUBackend.tank_force): gradient reaction,
+        viscous and collision reaction, wall-pressure integral."""
         p = st.prm
         s = self._sums(st)
         fp = s[0:3] * p.volume
         fv = s[3:6] * (-p.rho * p.volume) - s[6:9] * (p.rho * p.volume / p.dt)
-        return fp + fv, s[9:12].copy()
+        return fp, fv, s[9:12].copy()
 
     def kinetic_energy(self, st):
         return 0.5 * st.prm.rho * st.prm.volume * float(self._sums(st)[12])

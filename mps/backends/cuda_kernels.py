@@ -100,6 +100,7 @@ b_ppe_row = _body(B.ppe_row)
 b_finish_surface = _body(B.finish_surface)
 b_finish_dummy = _body(B.finish_dummy)
 b_pressure_correct = _body(B.pressure_correct)
+b_wall_pressure_fluid = _body(B.wall_pressure_fluid)
 b_pressure_correct_difference = _body(B.pressure_correct_difference)
 b_shift = _body(B.shift)
 
@@ -398,10 +399,10 @@ def build(dtype_name: str, tpb: int) -> SimpleNamespace:
     # One thread per particle; ``c`` is the run's bodies.Consts (a typed tuple, passed by value).
 
     @cuda.jit
-    def move_walls(pos, vel, ptype, ref, x_tank, v_tank):
+    def move_walls(pos, vel, ptype, ref, wm):
         i = cuda.grid(1)
         if i < pos.shape[0]:
-            b_move_walls(i, pos, vel, ptype, ref, x_tank, v_tank)
+            b_move_walls(i, pos, vel, ptype, ref, wm)
 
     @cuda.jit
     def move_fluid(pos, vel, ptype, c):
@@ -452,11 +453,18 @@ def build(dtype_name: str, tpb: int) -> SimpleNamespace:
             b_finish_surface(i, p, ptype, surf, ps)
 
     @cuda.jit
-    def finish_dummies(p, ptype, parent, pos, c, ax):
+    def finish_dummies(p, ptype, parent, pos, c, mo):
         """Launched after finish_surface has completed: dummies read their wall particle's final value."""
         i = cuda.grid(1)
         if i < p.shape[0]:
-            b_finish_dummy(i, p, ptype, parent, pos, c, ax)
+            b_finish_dummy(i, p, ptype, parent, pos, c, mo)
+
+    @cuda.jit
+    def wall_pressure_fluid(pos, p, ptype, ptr, idx, c, mo, pw):
+        """mps.wall_pressure = "fluid": wall pressures from the fluid side into pw (after finish_dummies)."""
+        i = cuda.grid(1)
+        if i < pos.shape[0]:
+            b_wall_pressure_fluid(i, pos, p, ptype, ptr, idx, c, mo, pw)
 
     @cuda.jit
     def pressure_correct(pos, vel, p, ptype, ptr, idx, c, pos_out, fwall):
@@ -669,6 +677,8 @@ def signatures(dtype_name: str) -> dict:
     P = float64[:, ::1]
     i64 = int64
     C = consts_type()
+    WM = types.UniTuple(float64, 9)  # mps.physics.motion.RigidState.walls
+    MO = types.UniTuple(float64, 6)  # RigidState.accel
     cells = (V, float64, float64, float64, float64, i64, i64, i64)
     return {
         "reduce_final": (P, i64, I8, D),
@@ -685,7 +695,7 @@ def signatures(dtype_name: str) -> dict:
         "permute_scalars": (I32, I32, S, S, S, S, I8, I8, I32, I32, S, S, S, S, I8, I8, I32, I32),
         "count_neighbours": (V, float64) + cells[1:] + (I32, I32),
         "fill_neighbours": (V, float64) + cells[1:] + (I32, I32, I32),
-        "move_walls": (V, V, I8, V, float64, float64),
+        "move_walls": (V, V, I8, V, WM),
         "viscous_predict": (V, V, I8, I32, I32, C, float64, float64, float64, V, V),
         "collide": (V, V, I8, I32, I32, C, V, V),
         "move_fluid": (V, V, I8, C),
@@ -701,7 +711,8 @@ def signatures(dtype_name: str) -> dict:
         "pcg_direction": (D, D, P, i64, D, i64, float64, float64),
         "pcg_finish": (D, S, D),
         "finish_surface": (S, I8, I8, S),
-        "finish_dummies": (S, I8, I32, V, C, float64),
+        "finish_dummies": (S, I8, I32, V, C, MO),
+        "wall_pressure_fluid": (V, S, I8, I32, I32, C, MO, S),
         "pressure_correct": (V, V, S, I8, I32, I32, C, V, V),
         "pressure_correct_difference": (V, V, S, I8, I32, I32, C, V, V),
         "shift": (V, V, I8, I8, I32, I32, C, V),

@@ -130,6 +130,27 @@ def hydrostatic_extrapolation(p_wall, rho, gx, gz, ax, dx, dz):
     return p if p > 0.0 else 0.0 * p
 
 
+@njit(inline="always", cache=True)
+def rigid_acceleration(ax, az, alpha, omega, cx, cz, x, z):
+    """(a_x, a_z) of the tank point now at (x, z): the translation's acceleration plus the rotation's
+    alpha y x r' - omega^2 r' about the pivot (c_x, c_z), r' = (x - c_x, z - c_z) (mps.physics.motion.RigidState)."""
+    rx = x - cx
+    rz = z - cz
+    return ax + alpha * rz - omega * omega * rx, az - alpha * rx - omega * omega * rz
+
+
+@njit(inline="always", cache=True)
+def fluid_side_term(p_j, rho, gz, ax, dx, dz):
+    """One fluid neighbour's estimate of a wall particle's pressure: p_j + rho (g - a_tank).(r_w - r_j),
+    (dx, dz) = r_w - r_j, gravity (0, 0, gz), tank acceleration (ax, 0, 0); not clamped (a surface
+    particle's P = 0 above the wall gives the wall its hydrostatic share).
+
+    mps.wall_pressure = "fluid": the wall pressure the force and the probes read, taken from the fluid
+    side instead of the wall particle's own one-sided PPE row (the weighted mean of these terms, as in
+    the generalized wall boundary of Adami, Hu & Adams 2012 JCP 231:7057, eq. 27, here for output)."""
+    return p_j + rho * (-ax * dx + gz * dz)
+
+
 # ----------------------------------------------------------------------------- scheme lab (issue 11)
 # Prototype formulas of the accuracy search (docs/accuracy-search.md); options of [mps], off by
 # default.  Used by the bodies mps/backends/bodies.py: pressure_correct_difference and shift.

@@ -28,11 +28,12 @@ import numpy as np
 sys.setswitchinterval(2e-4)  # the simulator's block manager polls its threads under the GIL
 
 STAGES = ("move_walls", "ensure_neighbours", "predict", "collide", "move_fluid", "density_and_surface",
-          "surface_values", "assemble_ppe", "solve_ppe", "finish_pressure", "correct", "tank_force")
+          "surface_values", "assemble_ppe", "solve_ppe", "finish_pressure", "wall_pressure", "correct", "tank_force")
 GRAB = {  # arrays worth comparing after each stage
     "move_walls": ("pos", "vel"), "predict": ("vel", "fvisc"), "collide": ("vel", "dv_coll"),
     "move_fluid": ("pos",), "density_and_surface": ("n", "surf", "fmag"), "surface_values": ("ps",),
     "assemble_ppe": ("rhs", "diag", "vals"), "solve_ppe": ("p",), "finish_pressure": ("p",),
+    "wall_pressure": ("pw",),
     "correct": ("pos", "vel", "fwall"),
 }
 
@@ -43,6 +44,23 @@ CASE_3D = ("cylinder_sway", {"tank": {"radius": 0.1, "length": 0.05}, "mps": {"d
 #: (mps.viscous, mps.surface_offset, mps.ppe_void: issue 11)
 CASE_2D_OPTIONS = ("cylinder_sway_2d", {"mps": {"dx": 0.03, "viscous": "central", "surface_offset": 0.5,
                                                "ppe_void": "dirichlet"}})
+#: one step through the force with the wall pressure taken from the fluid side (mps.wall_pressure), in a tank
+#: that sways, heaves and pitches about an off-centre pivot (a motion table: move_walls, the dummies' and the
+#: fluid-side extrapolation with the rigid acceleration, the turned wall integral)
+CASE_2D_WALL = ("cylinder_sway_2d", {"mps": {"dx": 0.03, "wall_pressure": "fluid"},
+                                     "motion": {"kind": "table", "table": "", "pivot": [0.05, -0.1]},
+                                     "time": {"t_end": 1.0}})
+
+
+def _pitch_table() -> str:
+    """The motion table of CASE_2D_WALL (x, z, pitch all moving; pitch 0 at t = 0) in the temp folder."""
+    import tempfile
+
+    path = Path(tempfile.gettempdir()) / "mps_sim_checks_pitch.csv"
+    rows = ["t,x,z,pitch"] + [f"{t!r},{0.01 * math.sin(3 * t)!r},{0.004 * (1 - math.cos(2 * t))!r},{5 * math.sin(2.5 * t)!r}"
+                              for t in (k * 0.005 for k in range(401))]
+    path.write_text("\n".join(rows) + "\n")
+    return str(path)
 
 
 class StopRun(Exception):
@@ -130,7 +148,7 @@ def _race_free_correct(pos, vel, p, ptype, ptr, idx, prm):
     return pos1, vel1
 
 
-def _one_case(case, overrides, full):
+def _one_case(case, overrides, full, stop_at="assemble_ppe"):
     from mps.backends.cpu import CPUBackend
     from mps.backends.cuda import CUDABackend
     from mps.run import build_particles, resolve_config
@@ -148,7 +166,7 @@ def _one_case(case, overrides, full):
     res = {"case": case, "overrides": overrides, "particles": int(host.size), "dim": prm.dim,
            "neighbour_sets_equal": all(set(a) == set(b) for a, b in zip(cpu_nb, gpu_nb)),
            "neighbour_rows_same_order": cpu_nb == gpu_nb, "pairs": int(sc.ptr[-1]), "stages": {}}
-    stop = None if full else "assemble_ppe"
+    stop = None if full else stop_at
     rc, rg = Recorder(cpu, _cpu_grab, stop), Recorder(gpu, _gpu_grab_for(gpu), stop)
     pre = {}
     if full:  # the inputs of the correction, for the race-free reference
@@ -185,9 +203,12 @@ def _one_case(case, overrides, full):
             out["iters_cpu"], out["iters_gpu"] = oc[0], og[0]
             out["res_cpu"], out["res_gpu"] = oc[1], og[1]
         if name == "tank_force":
-            out["force_cpu"], out["force_gpu"] = list(map(float, oc[0])), list(map(float, og[0]))
-            out["force"] = _rel(og[0], oc[0])
-            out["force_wall_pressure"] = _rel(og[1], oc[1])
+            # (gradient reaction, viscous + collision reaction, wall integral): the reaction sum, the integral
+            fc, fg = oc[0] + oc[1], og[0] + og[1]
+            out["force_cpu"], out["force_gpu"] = list(map(float, fc)), list(map(float, fg))
+            out["force"] = _rel(fg, fc)
+            out["force_wall_pressure"] = _rel(og[2], oc[2])
+            out["wall_integral_cpu"] = list(map(float, oc[2]))
         res["stages"][key] = out
     if full:
         pos1, vel1 = _race_free_correct(pre["pos"], pre["vel"], pre["p"], sc.ptype, sc.ptr, sc.idx, prm)
@@ -247,7 +268,10 @@ def _divergence(cpu, sc, gpu, sg):
 
 def stages():
     return {"2d": _one_case(*CASE_2D, full=True), "3d": _one_case(*CASE_3D, full=False),
-            "2d_options": _one_case(*CASE_2D_OPTIONS, full=False)}
+            "2d_options": _one_case(*CASE_2D_OPTIONS, full=False),
+            "2d_wall_fluid": _one_case(CASE_2D_WALL[0], {**CASE_2D_WALL[1], "motion": {**CASE_2D_WALL[1]["motion"],
+                                                                                        "table": _pitch_table()}},
+                                       full=False, stop_at="tank_force")}
 
 
 def stages3d():

@@ -78,7 +78,7 @@ def test_neighbour_lists_equal(reports, dim):
             assert v.get("neighbour_sets_equal", True), (k, v)
 
 
-@pytest.mark.parametrize("dim", ["2d", "3d", "2d_options"])
+@pytest.mark.parametrize("dim", ["2d", "3d", "2d_options", "2d_wall_fluid"])
 def test_explicit_stages_agree(reports, dim):
     st = _get(reports, "stages")[dim]["stages"]
     for stage in ("move_walls", "predict", "collide", "move_fluid"):
@@ -86,7 +86,7 @@ def test_explicit_stages_agree(reports, dim):
             assert v <= TIGHT, (stage, a, v)
 
 
-@pytest.mark.parametrize("dim", ["2d", "3d", "2d_options"])
+@pytest.mark.parametrize("dim", ["2d", "3d", "2d_options", "2d_wall_fluid"])
 def test_density_surface_and_ppe_rhs_agree(reports, dim):
     st = _get(reports, "stages")[dim]["stages"]
     ds, ppe = st["density_and_surface"], st["assemble_ppe"]
@@ -138,6 +138,21 @@ def check_full_step(r, sim):
     assert st["tank_force"]["force"] <= ftol and st["tank_force"]["force_wall_pressure"] <= ftol, st["tank_force"]
     e = r["energy"]
     assert abs(e["gpu"] - e["cpu"]) <= ftol * abs(e["cpu"]) and e["nsurf_gpu"] == e["nsurf_cpu"], e
+
+
+def test_fluid_side_wall_pressure_agrees(reports):
+    """mps.wall_pressure = "fluid" in a tank that sways, heaves and pitches (sim_checks.CASE_2D_WALL): the
+    dummies' pressures and the wall pressures from the fluid side (both with the rigid acceleration) and
+    the turned force integral (one step, through the force) as on the CPU; they follow the solved P, so
+    the bound is the pressure's (TIGHT in the simulator, ppe_rtol on a GPU)."""
+    r = _get(reports, "stages")["2d_wall_fluid"]
+    st = r["stages"]
+    assert "wall_pressure" in st and "wall_pressure" not in _get(reports, "stages")["2d"]["stages"]
+    tol = TIGHT if reports["simulator"] else 2 * 1e-8
+    assert st["finish_pressure"]["p"] <= tol and st["wall_pressure"]["pw"] <= tol, (st["finish_pressure"], st["wall_pressure"])
+    f = st["tank_force"]
+    assert f["force"] <= tol and f["force_wall_pressure"] <= tol, f
+    assert f["wall_integral_cpu"][2] < 0.0, f  # the liquid presses the tank down
 
 
 def test_divergence_is_detected_as_on_the_cpu(reports):

@@ -105,7 +105,7 @@ def bad(tmp_path, text, name="bad.csv"):
     ("t,z\n0,0\n1,0\n1.5,0\n2,0\n", ["motion.table", "missing column 'x'"]),
     ("x\n0\n1\n1.5\n2\n", ["motion.table", "missing column 't'"]),
     ("t,x,y\n0,0,0\n1,0,0\n1.5,0,0\n2,0,0\n", ["motion.table", "unknown column 'y'", "t, x, z"]),
-    ("t,x,roll\n0,0,0\n1,0,0\n1.5,0,0\n2,0,0\n", ["motion.table", "roll", "rotations are not supported"]),
+    ("t,x,roll\n0,0,0\n1,0,0\n1.5,0,0\n2,0,0\n", ["motion.table", "roll", "only pitch"]),
     ("t,x\n0,0\n1,abc\n1.5,0\n2,0\n", ["motion.table", "'abc' is not a number"]),
     ("t,x\n0,0\n1,0\n1.5\n2,0\n", ["motion.table", "data row 3 has 1 values"]),
     ("t,x\n0.1,0\n1,0\n1.5,0\n2,0\n", ["motion.table", "starts at t = 0.1 s"]),
@@ -153,13 +153,28 @@ def test_relative_table_path_is_relative_to_the_case_file(tmp_path, monkeypatch)
         assert cfg.motion.table == str((d / "m.csv").resolve())
 
 
-def test_heave_column_is_kept_for_openfoam_and_refused_by_mps(tmp_path):
+def test_heave_and_pitch_columns_reach_both_solvers(tmp_path):
+    """A z column (heave) and a pitch column (degrees) are read into the motion object; the MPS solver
+    takes both (mps.physics.motion.RigidState, tests/mps/test_rigid_motion.py); a pitch that does not
+    start at 0 or reaches the sanity bound is refused by name."""
     from mps.run import resolve_config
 
     t = list(np.linspace(0.0, 1.0, 11))
     p = write_table(tmp_path / "xz.csv", t, [0.0] * 11, [0.01 * ti for ti in t])
     mo = sm.from_config(shared(tmp_path, p, t_end=1.0).motion)
     assert mo.has_heave and mo.heave(0.5) == pytest.approx((0.005, 0.01, 0.0), abs=1e-12)
-    with pytest.raises(ConfigError, match="z column.*not supported by the MPS solver"):
-        resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.03}, "time": {"t_end": 1.0},
-                                             "motion": {"kind": "table", "table": str(p)}}])
+    cfg = resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.03}, "time": {"t_end": 1.0},
+                                               "motion": {"kind": "table", "table": str(p)}}])
+    assert cfg.tank_motion.has_heave and not cfg.tank_motion.has_pitch
+    q = tmp_path / "pitch.csv"
+    q.write_text("t,x,pitch\n" + "".join(f"{float(ti)!r},0,{2.0 * float(ti)!r}\n" for ti in t))
+    mo = sm.from_config(shared(tmp_path, q, t_end=1.0).motion)
+    assert mo.has_pitch and mo.pitch(0.5) == pytest.approx((math.radians(1.0), math.radians(2.0), 0.0), abs=1e-12)
+    for rows, words in (("t,x,pitch\n0,0,1\n1,0,1\n2,0,1\n3,0,1\n", "must be 0"),
+                        ("t,x,pitch\n0,0,0\n1,0,40\n2,0,40\n3,0,40\n", "allowed: < 30")):
+        r = tmp_path / "bad_pitch.csv"
+        r.write_text(rows)
+        with pytest.raises(ConfigError, match=words):
+            shared(tmp_path, r, t_end=1.0)
+    with pytest.raises(ConfigError, match="motion.pivot"):
+        resolve_config("cylinder_sway_2d", [{"motion": {"pivot": [0.0]}}])
