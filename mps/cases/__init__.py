@@ -6,7 +6,9 @@ validated :class:`mps.config.Config` into a :class:`mps.cases.geometry.Layout`.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Callable
 
 import numpy as np
@@ -138,6 +140,29 @@ def faltinsen_2000(cfg):
     Experiment: data/faltinsen2000_sway_wave.csv (elevation above the still level, digitised by PySPH);
     scripts/validate_faltinsen.py scores a run against it.
     Run: mps run faltinsen_2000 --dx 0.02 --t-end 10 --out runs/faltinsen"""
+    return _box(cfg)
+
+
+#: the Akyildiz & Unal 2006 pitch case's tank motion (data/akyildiz_unal2006_pitch_motion.csv, theta = 4 deg sin 2t)
+AKYILDIZ_MOTION = str(Path(__file__).resolve().parents[2] / "data" / "akyildiz_unal2006_pitch_motion.csv")
+#: its transducers 2 (+x wall, 0.17 m above the floor) and 8 (-x wall, 0.45 m), tank coordinates [m]
+AKYILDIZ_PROBES = [[0.46, 0.0, -0.31 + 0.17], [-0.46, 0.0, -0.31 + 0.45]]
+
+
+@register("akyildiz_2006", {"tank": {"shape": "box", "width": 0.92, "height": 0.62, "length": 0.46, "fill": 0.75},
+                            "motion": {"kind": "table", "table": AKYILDIZ_MOTION, "amplitude": 0.0,
+                                       "frequency": 1.0 / math.pi, "pivot": [0.0, -0.31]},
+                            "output": {"probes": AKYILDIZ_PROBES},
+                            "mps": {"dim": 2, "dx": 0.01}, "time": {"t_end": 10.0, "output_interval": 0.1}})
+def akyildiz_2006(cfg):
+    """Akyildiz & Unal 2006 (Ocean Eng. 33:2135, Fig. 5), 2D x-z section: rectangular tank 0.92 m long
+    (x), 0.62 m high, 0.46 m wide (y, the force's scale), 75 % full (water 0.465 m), pitched
+    theta(t) = 4 deg sin(2 t) from the upright tank at rest (a motion table, motion.pivot at the
+    floor's centre as in PySPH's sloshing_tank_pitch.py, which compares with the same data; the paper's
+    pivot was not re-read).  Pressure probes at the transducers 2 (+x wall, 0.17 m above the floor) and
+    8 (-x wall, 0.45 m).  Experiment: data/akyildiz_unal2006_pitch_pressure.csv (kPa, digitised by
+    PySPH); scripts/validate_akyildiz.py scores a run against it.
+    Run: mps run akyildiz_2006 --dx 0.01 --t-end 10 --out runs/akyildiz"""
     return _box(cfg)
 
 
