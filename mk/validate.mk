@@ -3,6 +3,7 @@
 #   make validate [VALIDATE_DX=0.02] [VALIDATE_H=0.02] [VALIDATE_T_END=4] [VALIDATE_SOLVERS=mps,foam] [VALIDATE_ARGS=--reuse]
 #                 [DAMBREAK_DX=0.004] [DAMBREAK_H=0.008] [DAMBREAK_T_END=0.4]   (dam break; comma lists run several)
 #                 [LOBOVSKY_DX=0.01] [LOBOVSKY_H=0.01] [LOBOVSKY_T_END=1.3]     (Lobovsky 2014 pressures; comma lists too)
+#                 [AKYILDIZ_DX=0.02] [AKYILDIZ_H=0.02] [AKYILDIZ_T_END=10]      (Akyildiz & Unal 2006 pitch; comma lists too)
 VALIDATE_DX      ?= 0.02
 VALIDATE_H       ?= 0.02
 VALIDATE_T_END   ?= 4
@@ -13,10 +14,13 @@ DAMBREAK_T_END   ?= 0.4
 LOBOVSKY_DX      ?= 0.01
 LOBOVSKY_H       ?= 0.01
 LOBOVSKY_T_END   ?= 1.3
+AKYILDIZ_DX      ?= 0.02
+AKYILDIZ_H       ?= 0.02
+AKYILDIZ_T_END   ?= 10
 
-.PHONY: validate validate-faltinsen validate-dambreak validate-lobovsky
+.PHONY: validate validate-faltinsen validate-dambreak validate-lobovsky validate-akyildiz
 
-validate: validate-faltinsen validate-dambreak validate-lobovsky
+validate: validate-faltinsen validate-dambreak validate-lobovsky validate-akyildiz
 
 validate-faltinsen: $(STAMP)
 	NUMBA_NUM_THREADS=$${NUMBA_NUM_THREADS:-1} $(PY) scripts/validate_faltinsen.py --solver $(VALIDATE_SOLVERS) \
@@ -35,3 +39,10 @@ validate-lobovsky: $(STAMP)
 	NUMBA_NUM_THREADS=$${NUMBA_NUM_THREADS:-1} $(PY) scripts/validate_lobovsky.py --solver $(VALIDATE_SOLVERS) \
 	  --dx $(LOBOVSKY_DX) --cell-size $(LOBOVSKY_H) --t-end $(LOBOVSKY_T_END) \
 	  --out runs/validate --report $(or $(REPORTS),reports)/validate/lobovsky_2014.md $(VALIDATE_ARGS)
+
+# Akyildiz & Unal 2006 pitched tank (2D section, motion table about the floor centre): wall pressures of both
+# solvers at transducers 2 and 8 (reports/validate/akyildiz_2006.md)
+validate-akyildiz: $(STAMP)
+	NUMBA_NUM_THREADS=$${NUMBA_NUM_THREADS:-1} $(PY) scripts/validate_akyildiz.py --solver $(VALIDATE_SOLVERS) \
+	  --dx $(AKYILDIZ_DX) --cell-size $(AKYILDIZ_H) --t-end $(AKYILDIZ_T_END) \
+	  --out runs/validate --report $(or $(REPORTS),reports)/validate/akyildiz_2006.md $(VALIDATE_ARGS)
