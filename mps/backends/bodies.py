@@ -256,6 +256,41 @@ def surface_flag(i, pos, ptype, n, ptr, idx, c, surf, fmag):
         surf[i] = 1 if is_surface(n[i], f, c.n0, c.fmag0, c.alpha, c.beta, c.delta) else 0
 
 
+@body
+def density_and_surface_flag(i, pos, ptype, ptr, idx, c, n, surf, fmag):
+    """:func:`number_density` (at c.re_n) and :func:`surface_flag` of particle i in one pass over its
+    neighbours (each weight evaluated once; the flag needs only its own n_i).  The same sums in the same
+    order as the two bodies: the same bits (tests/mps/test_cpu_backend_checks.py)."""
+    s = 0.0
+    fx = 0.0
+    fy = 0.0
+    fz = 0.0
+    for k in range(ptr[i], ptr[i + 1]):
+        j = idx[k]
+        dx = pos[i, 0] - pos[j, 0]
+        dy = pos[i, 1] - pos[j, 1]
+        dz = pos[i, 2] - pos[j, 2]
+        r = math.sqrt(dx * dx + dy * dy + dz * dz)
+        w = weight(r, c.re_n)
+        s += w
+        if r > 0.0:
+            t = surface_term(r, w, c.d_over_n0)
+            fx += t * dx
+            fy += t * dy
+            fz += t * dz
+    n[i] = s
+    if ptype[i] == DUMMY:
+        surf[i] = 0
+        fmag[i] = 0.0
+        return
+    f = math.sqrt(fx * fx + fy * fy + fz * fz)
+    fmag[i] = f
+    if ptype[i] == WALL:
+        surf[i] = 1 if wall_is_dry(s, c.n0, c.beta_wall) else 0
+    else:
+        surf[i] = 1 if is_surface(s, f, c.n0, c.fmag0, c.alpha, c.beta, c.delta) else 0
+
+
 # ----------------------------------------------------------------------------- PPE
 @body
 def surface_value(i, pos, p, ptype, surf, ptr, idx, c, ps):

@@ -151,8 +151,8 @@ class CPUBackend(Backend):
         K.move_fluid(st.pos, st.vel, st.ptype, st.c)
 
     def density_and_surface(self, st):
-        K.number_density(st.pos, st.ptr, st.idx, st.c.re_n, st.n)
-        K.surface_flags(st.pos, st.ptype, st.n, st.ptr, st.idx, st.c, st.surf, st.fmag)
+        # one pass for both (bodies.density_and_surface_flag; the same bits as number_density + surface_flag)
+        K.density_and_surface(st.pos, st.ptype, st.ptr, st.idx, st.c, st.n, st.surf, st.fmag)
 
     def surface_values(self, st):
         K.surface_values(st.pos, st.p, st.ptype, st.surf, st.ptr, st.idx, st.c, st.ps)

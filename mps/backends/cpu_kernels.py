@@ -156,6 +156,12 @@ def surface_flags(pos, ptype, n, ptr, idx, c, surf, fmag):
 
 
 @njit(parallel=True, cache=True)
+def density_and_surface(pos, ptype, ptr, idx, c, n, surf, fmag):
+    for i in prange(pos.shape[0]):
+        B.density_and_surface_flag(i, pos, ptype, ptr, idx, c, n, surf, fmag)
+
+
+@njit(parallel=True, cache=True)
 def surface_values(pos, p, ptype, surf, ptr, idx, c, ps):
     for i in prange(pos.shape[0]):
         B.surface_value(i, pos, p, ptype, surf, ptr, idx, c, ps)

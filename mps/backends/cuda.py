@@ -402,9 +402,8 @@ class CUDABackend(Backend):
 
     def density_and_surface(self, st):
         c = st.c
-        self._launch(self.K.number_density, st.size)(st.d_pos, st.d_ptr, st.d_idx, c.re_n, st.d_n)
-        self._launch(self.K.surface_flags, st.size)(st.d_pos, st.d_ptype, st.d_n, st.d_ptr, st.d_idx, c,
-                                                    st.d_surf, st.d_fmag)
+        self._launch(self.K.density_and_surface, st.size)(st.d_pos, st.d_ptype, st.d_ptr, st.d_idx, c, st.d_n,
+                                                          st.d_surf, st.d_fmag)
         st.version += 1
 
     def surface_values(self, st):

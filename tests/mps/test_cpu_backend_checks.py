@@ -54,3 +54,21 @@ def test_nan_position_raises_in_ensure_neighbours(which):
     st.pos[fl[0] if which == "first" else fl[-1], 0] = np.nan
     with pytest.raises(DivergenceError, match="non-finite particle positions"):
         b.ensure_neighbours(st)
+
+
+def test_fused_density_and_surface_pass_gives_the_bits_of_the_two_stages():
+    """bodies.density_and_surface_flag (one neighbour pass, issue 12) against number_density + surface_flag on a
+    disordered state with a free surface, splashes and dry walls (1.2 Hz, 0.4 s at 30 mm): the same bits."""
+    from mps.backends import cpu_kernels as K
+
+    cfg, prm, b, st = _state()
+    t = 0.0
+    while t < 0.4 - 1e-9:
+        t = advance(b, st, cfg, t).t
+    n1, s1, f1 = np.empty_like(st.n), np.empty_like(st.surf), np.empty_like(st.fmag)
+    K.number_density(st.pos, st.ptr, st.idx, st.c.re_n, n1)
+    K.surface_flags(st.pos, st.ptype, n1, st.ptr, st.idx, st.c, s1, f1)
+    n2, s2, f2 = np.empty_like(st.n), np.empty_like(st.surf), np.empty_like(st.fmag)
+    K.density_and_surface(st.pos, st.ptype, st.ptr, st.idx, st.c, n2, s2, f2)
+    assert np.array_equal(n1, n2) and np.array_equal(s1, s2) and np.array_equal(f1, f2)
+    assert 0 < int(s2[st.ptype == 0].sum()) < int((st.ptype == 0).sum()) and s2[st.ptype == 1].any()
