@@ -1,7 +1,8 @@
 """Akyildiz & Unal 2006 pitched tank: wall pressures at transducers 2 and 8, both solvers against the experiment (2D).
 
     .venv/bin/python scripts/validate_akyildiz.py [--solver mps,foam] [--dx 0.01[,0.005]] [--cell-size 0.01]
-        [--t-end 10] [--out runs/validate] [--report reports/validate/akyildiz_2006.md] [--reuse]
+        [--t-end 10] [--scheme corrected_ops] [--mps-set KEY=VALUE] [--out runs/validate]
+        [--report reports/validate/akyildiz_2006.md] [--reuse]
     .venv/bin/python scripts/validate_akyildiz.py --write-motion   # (re)write data/akyildiz_unal2006_pitch_motion.csv
 
 Reference: Akyildiz H., Unal N.E. (2006), "Sloshing in a three-dimensional rectangular tank: numerical simulation
@@ -113,6 +114,10 @@ def run_solver(solver: str, res: float, a, out: Path) -> None:
     if solver == "mps":
         cmd = [py, "-m", "mps", "run", "akyildiz_2006", "--dx", f"{res:g}", "--t-end", str(a.t_end),
                "--set", "output.vtu=false", "--out", str(out), "--force", "--quiet"]
+        if a.scheme:
+            cmd += ["--set", f"mps.scheme={a.scheme}"]
+        for kv in a.mps_set:
+            cmd += ["--set", kv]
     else:
         cmd = [py, "-m", "foam_cases", "run", "--case", "akyildiz_2006_2d", "--set", f"foam.cell_size={res:g}",
                "--t-end", str(a.t_end), "--no-vtk", "--out", str(out), "--force"]
@@ -149,6 +154,9 @@ def main(argv=None) -> int:
     ap.add_argument("--t-end", type=float, default=10.0, help="simulated time [s] (the data end at 9.8 s)")
     ap.add_argument("--out", default="runs/validate")
     ap.add_argument("--report", default="reports/validate/akyildiz_2006.md")
+    ap.add_argument("--scheme", default="", help="mps.scheme (default: the case's); part of the MPS run folder's name")
+    ap.add_argument("--mps-set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help="extra MPS option (repeatable), e.g. mps.ppe_solver=amg mps.dt_mode=adaptive (speed only)")
     ap.add_argument("--reuse", action="store_true", help="read a completed run folder instead of rerunning it")
     ap.add_argument("--write-motion", action="store_true", help="write the motion table and stop")
     a = ap.parse_args(argv)
@@ -162,7 +170,7 @@ def main(argv=None) -> int:
     runs = []
     for solver in solvers:
         for res in floats(a.dx if solver == "mps" else a.cell_size):
-            tag = f"dx{res:g}" if solver == "mps" else f"h{res:g}"
+            tag = (f"dx{res:g}" + (f"-{a.scheme}" if a.scheme else "")) if solver == "mps" else f"h{res:g}"
             out = (ROOT / a.out / f"akyildiz_2006-{solver}-{tag}").resolve()
             w0 = time.time()
             reused = a.reuse and completed(out)
