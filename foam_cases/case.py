@@ -68,6 +68,7 @@ def parameters(cfg: Config, mesh: Mesh, *, static: bool, t_end: float, write_int
         "motionFunction": motion_kind(cfg),
         "swayAmplitude": (m.amplitude, 0.0, 0.0),  # m
         "swayOmega": 2.0 * math.pi * m.frequency,  # rad/s
+        "centreOfRotation": centre_of_rotation(cfg),  # m, CofG of tabulated6DoFMotion (the pitch axis)
         "pRefPoint": tuple(mesh.ref_point),  # m
         "hRef": z_w,  # m, constant/hRef: p_rgh = p - rho g (z - hRef) is uniform at rest at any fill
         "fillBoxMin": (-2.0 * R, -span, -2.0 * R),
@@ -144,11 +145,30 @@ def gauge_columns(mesh: Mesh, gauges) -> list[dict]:
     return cols
 
 
+def centre_of_rotation(cfg: Config) -> tuple:
+    """``CofG`` of ``tabulated6DoFMotion`` [m, mesh coordinates]: the pitch axis ``motion.pivot`` = (x_p, z_p)
+    at t = 0, as (x_p, 0, z_p).  The mesh's coordinates are the tank coordinates (origin on the cylinder's
+    axis, or at the box centre; foam_cases.mesh), so the pivot goes in unchanged.  v1912 places a point
+    r0 of the initial mesh at CofG + d(t) + R(angles) (r0 - CofG), d the table's translation (checked by
+    tests/foam/test_pitch.py with moveDynamicMesh); without pitch CofG changes nothing."""
+    px, pz = (float(v) for v in cfg.motion.pivot)
+    return (px, 0.0, pz)
+
+
+#: Sign of the pitch angle written into tabulated6DoFMotion's (roll pitch yaw) slot relative to
+#: sloshcase's pitch (R(theta) = [[cos, sin], [-sin, cos]] on (x, z): a positive pitch lowers the +x end).
+#: v1912's quaternion(XYZ, (0, theta, 0)) is the right-handed rotation about +y, the same convention:
+#: measured with moveDynamicMesh (tests/foam/test_pitch.py), the angle is written as it is.
+PITCH_SIGN = 1.0
+
+
 def motion_table(cfg: Config, t_end: float) -> str:
     """``tabulated6DoFMotion`` table: ``(t ((x y z) (roll pitch yaw)))``, the displacement
-    x(t) - x(0) (and z(t) - z(0) of a table with a z column) of the one motion object both solvers
-    use (``sloshcase.motion.from_config``: the sine formula, or the cubic spline of a motion table).
-    The tank stands at its t = 0 position when the run starts, as in the MPS solver.
+    x(t) - x(0) (and z(t) - z(0) of a table with a z column) and the pitch angle theta(t) [degrees]
+    of a table with a pitch column (about ``CofG`` = motion.pivot, :func:`centre_of_rotation`) of the
+    one motion object both solvers use (``sloshcase.motion.from_config``: the sine formula, or the
+    cubic spline of a motion table).  The tank stands at its t = 0 position when the run starts, as
+    in the MPS solver.
 
     v1912 interpolates the table with a Catmull-Rom spline (interpolateSplineXY); a spacing of
     at most 1 ms and 1/400 of a period keeps the interpolated displacement within ~1e-9 m of the
@@ -162,11 +182,13 @@ def motion_table(cfg: Config, t_end: float) -> str:
     pad = 0.1 if m.kind == "sine" else 2 * dt
     n = math.ceil((t_end + pad) / dt) + 1  # the table must outlast the end time
     z0 = mo.heave(0.0)[0]
+    pitched = getattr(mo, "has_pitch", False)
     rows = []
     for i in range(n):
         t = i * dt
         z = f"{mo.heave(t)[0] - z0:.12g}" if mo.has_heave else "0"
-        rows.append(f"({t:.9g} (({mo.offset(t):.12g} 0 {z}) (0 0 0)))")
+        pitch = f"{PITCH_SIGN * math.degrees(mo.pitch(t)[0]):.12g}" if pitched else "0"
+        rows.append(f"({t:.9g} (({mo.offset(t):.12g} 0 {z}) (0 {pitch} 0)))")
     return f"{n}\n(\n" + "\n".join(rows) + "\n)\n"
 
 

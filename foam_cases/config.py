@@ -26,6 +26,12 @@ from sloshcase.config import (CaseConfig, ConfigError, Fluid, Motion, Tank, Time
                               gauge_points, read_toml, resolve_paths, to_toml, validate_shared)
 
 
+ROOT = Path(__file__).resolve().parents[1]
+#: Akyildiz & Unal 2006 pitch case: the motion table (theta = 4 deg sin 2t, the MPS case akyildiz_2006's) and the
+#: transducers 2 (+x wall, 0.17 m above the floor) and 8 (-x wall, 0.45 m), tank coordinates [m]
+AKYILDIZ_MOTION = str(ROOT / "data" / "akyildiz_unal2006_pitch_motion.csv")
+AKYILDIZ_PROBES = [[0.46, 0.0, -0.31 + 0.17], [-0.46, 0.0, -0.31 + 0.45]]
+
 # [tank], [motion], [fluid], [time]: the shared sections and their one set of ranges (sloshcase),
 # read the same way by the MPS solver.  "box" tanks: the 2D box cases only (validate checks the case's shape).
 @dataclass(frozen=True)
@@ -115,6 +121,18 @@ CASES = {
                   "output": {"front": True}, "time": {"t_end": 0.4, "output_interval": 0.02},
                   "foam": {"smoke_test": False}},
         shape="box", initial_kinds=("column",)),
+    "akyildiz_2006_2d": CaseSpec(
+        "akyildiz_2006_2d", 2, True,
+        "Akyildiz & Unal 2006 (Ocean Eng. 33:2135, Fig. 5), the MPS akyildiz_2006's 2D section: box 0.92 m (x) x "
+        "0.62 m, 0.46 m wide (y, the force's scale), 75 % full, pitched theta = 4 deg sin(2 t) about motion.pivot = "
+        "the floor centre (0, -0.31) (motion table data/akyildiz_unal2006_pitch_motion.csv; tabulated6DoFMotion about "
+        "CofG = the pivot); wall pressure probes at transducers 2 (+x wall, 0.17 m above the floor) and 8 (-x wall, "
+        "0.45 m) -> probes.csv, against data/akyildiz_unal2006_pitch_pressure.csv.",
+        defaults={"tank": {"shape": "box", "width": 0.92, "height": 0.62, "length": 0.46, "fill": 0.75},
+                  "motion": {"kind": "table", "table": AKYILDIZ_MOTION, "amplitude": 0.0, "frequency": 1.0 / math.pi,
+                             "pivot": [0.0, -0.31]},
+                  "output": {"probes": AKYILDIZ_PROBES}, "time": {"t_end": 10.0, "output_interval": 0.1}},
+        shape="box"),
 }
 
 
