@@ -131,7 +131,10 @@ CASES = {
         defaults={"tank": {"shape": "box", "width": 0.92, "height": 0.62, "length": 0.46, "fill": 0.75},
                   "motion": {"kind": "table", "table": AKYILDIZ_MOTION, "amplitude": 0.0, "frequency": 1.0 / math.pi,
                              "pivot": [0.0, -0.31]},
-                  "output": {"probes": AKYILDIZ_PROBES}, "time": {"t_end": 10.0, "output_interval": 0.1}},
+                  "output": {"probes": AKYILDIZ_PROBES}, "time": {"t_end": 10.0, "output_interval": 0.1},
+                  # air 100x as viscous as real air (nu 1e-3 m^2/s): the pitched (gravity-oblique) grid drives spurious air
+                  # currents above the interface that grow until interFoam v1912 stops (SIGFPE); see foam_cases/README.md
+                  "foam": {"nu_air": 1.0e-3}},
         shape="box"),
 }
 

@@ -104,3 +104,51 @@ def test_moved_mesh_matches_sloshcase_pitch(tmp_path):
         assert np.abs(r[:, 1] - r0[:, 1]).max() < 1e-12  # y unchanged: a rotation about y
         checked += 1
     assert checked == 4
+
+
+def _tilt_table(path, deg=4.0, t_ramp=1.5, t_end=4.0):
+    """Tilt to ``deg`` degrees by a cosine ramp over ``t_ramp`` s, then hold (t, x = 0, pitch)."""
+    tt = np.round(np.arange(0.0, t_end + 1e-9, 0.005), 6)
+    th = np.where(tt < t_ramp, 0.5 * deg * (1.0 - np.cos(np.pi * tt / t_ramp)), deg)
+    path.write_text("t,x,pitch\n" + "".join(f"{a!r},0,{b!r}\n" for a, b in zip(tt.tolist(), th.tolist())))
+    return path
+
+
+@pytest.mark.openfoam
+@pytest.mark.skipif(openfoam.find() is None, reason="OpenFOAM (interFoam) not found")
+def test_tilted_and_held_tank_at_rest(tmp_path):
+    """akyildiz_2006_2d's tank (0.92 m x 0.62 m, 75 % full, pivot at the floor centre) at 20 mm (1,426 cells),
+    tilted to 4 deg by a cosine ramp over 1.5 s and held to 3.5 s (about 12 s wall with the smoke test).  In the
+    hold (t > 2 s) the liquid is at rest in the inertial frame, where the forces function object reports:
+    Fz = -(liquid weight) and Fx = 0, both within the residual slosh; the wall probe at transducer 2 (+x wall,
+    fixed to the tank) reads the hydrostatic pressure of its face's tilted depth (the +x end is lowered:
+    a positive pitch; the wrong sign would read ~600 Pa less), transducer 8 (-x wall) is out of the water.
+    Measured: mean Fx -0.07 N, max |Fx| 7.0 N (0.36 % of W = 1930 N), mean Fz / W + 1 = -2.1e-4; probe 2
+    3184 Pa against 3171 Pa hydrostatic (+0.4 %), probe 8 at most 14 Pa.
+    Without foam.nu_air = 1e-3 (the case's default) this run stops at t = 3.17 s (spurious air currents)."""
+    table = _tilt_table(tmp_path / "tilt.csv")
+    cfg = config.from_dict({"case": "akyildiz_2006_2d", "motion": {"table": str(table)},
+                            "time": {"t_end": 3.5, "output_interval": 0.5}, "foam": {"cell_size": 0.02, "vtk": False}})
+    assert cfg.foam.nu_air == 1e-3 and cfg.motion.pivot == [0.0, -0.31]
+    out = tmp_path / "run"
+    from foam_cases import runner
+    s = runner.run(cfg, out, argv=["pytest"], log=lambda *_: None)
+    assert s["status"] == "completed" and s["smoke_test"]["passed"] is True
+    f = np.loadtxt(out / "forces.csv", delimiter=",", skiprows=1)
+    W = cfg.liquid_weight
+    hold = f[:, 0] > 2.0
+    assert abs(f[hold, 2].mean()) < 2e-3 * W and np.abs(f[hold, 2]).max() < 1e-2 * W
+    assert f[hold, 4].mean() == pytest.approx(-W, rel=1e-3)
+    # wall pressure: the face of transducer 2 from its upright hydrostatic reading, then its tilted depth
+    pr = np.loadtxt(out / "probes.csv", delimiter=",", skiprows=1)
+    rho, g, th = cfg.fluid.rho, cfg.fluid.g, math.radians(4.0)
+    i0 = np.searchsorted(pr[:, 0], 0.02)  # tilt 0.004 deg: upright (the first steps carry a start-up transient)
+    z_level = cfg.z_water
+    xp, zp = cfg.motion.pivot
+    z_face = z_level - pr[i0, 1] / (rho * g)
+    z_surface = zp + (z_level - zp) * math.cos(th)  # the level crosses the tank's centre line at the same depth
+    z_face_tilted = zp - (0.46 - xp) * math.sin(th) + (z_face - zp) * math.cos(th)
+    want = rho * g * (z_surface - z_face_tilted)
+    hold_p = pr[:, 0] > 2.0
+    assert pr[hold_p, 1].mean() == pytest.approx(want, rel=1e-2), (pr[hold_p, 1].mean(), want)
+    assert np.abs(pr[hold_p, 2]).max() < 50.0  # transducer 8 is in the air (air hydrostatics and currents only)
