@@ -238,7 +238,7 @@ def test_ogrid_smoke_test_fails_on_v1912(tmp_path):
 
 
 def test_heave_table_run_feels_the_vertical_acceleration(tmp_path):
-    """[motion] kind = "table" with a z column, OpenFOAM only (MPS refuses heave): z = c (1 - cos W t),
+    """[motion] kind = "table" with a z column, OpenFOAM (the MPS check of the same heave: tests/mps/test_rigid_motion.py): z = c (1 - cos W t),
     c = 5 mm, W = 2 pi 2 rad/s, no sway.  A liquid heaved with its tank feels Fz = -W_mesh (1 + z''/g):
     measured within 0.64 % of the weight after the start transient (t > 0.05 s; the jump of z'' from 0
     to c W^2 at t = 0 gives a first-step spike).  The run folder keeps the table."""
