@@ -287,6 +287,7 @@ TINY = {
     "cylinder_sway_2d": {"mps": {"dx": 0.03}},
     "box_sway": {"mps": {"dx": 0.05}},
     "faltinsen_2000": {"mps": {"dx": 0.05}},
+    "akyildiz_2006": {"mps": {"dx": 0.05}},  # a pitching tank (motion table, pivot) with two wall probes
     "cylinder_sway": CASE_3D[1],
 }
 DEFAULT_RUNS = (("hydrostatic_cylinder", "float64"), ("dam_break", "float32"))

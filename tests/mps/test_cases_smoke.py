@@ -10,7 +10,8 @@ from mps.cases import REGISTRY
 from mps.run import resolve_config, run_case
 
 COARSE = {"cylinder_sway": 0.047, "cylinder_sway_2d": 0.03, "hydrostatic_cylinder": 0.03, "box_sway": 0.05,
-          "dam_break": 0.02, "standing_wave": 0.03, "faltinsen_2000": 0.05}
+          "dam_break": 0.02, "standing_wave": 0.03, "faltinsen_2000": 0.05,
+          "akyildiz_2006": 0.05}
 
 
 @pytest.mark.parametrize("name", list(REGISTRY))
