@@ -1,11 +1,14 @@
 """What the validation gallery's drivers (scripts/validate_*.py) share: launching a solver's command
-line and telling a finished run folder from an unfinished one."""
+line, telling a finished run folder from an unfinished one, the moving average of noisy MPS probe
+series, the machine's load for the pages and the series labels of their plots."""
 from __future__ import annotations
 
 import json
 import os
 import subprocess
 from pathlib import Path
+
+import numpy as np
 
 
 def launch(cmd: list[str], cwd: Path) -> None:
@@ -39,3 +42,26 @@ def solver_list(ap, text: str) -> list[str]:
 def floats(text: str) -> list[float]:
     """A comma-separated list of resolutions (``--dx``, ``--cell-size``)."""
     return [float(v) for v in text.split(",") if v.strip()]
+
+
+def moving_average(t, p, window: float):
+    """Centred moving average of p over |t_j - t_i| <= window / 2 (any sampling; the ends average fewer)."""
+    t, p = np.asarray(t, float), np.asarray(p, float)
+    c = np.concatenate([[0.0], np.cumsum(p)])
+    lo = np.searchsorted(t, t - 0.5 * window * (1 + 1e-9), side="left")
+    hi = np.searchsorted(t, t + 0.5 * window * (1 + 1e-9), side="right")
+    return (c[hi] - c[lo]) / (hi - lo)
+
+
+def machine_load() -> str:
+    """The 1, 5 and 15 min load averages, as the pages print them."""
+    try:
+        return "load average %.2f, %.2f, %.2f" % os.getloadavg()
+    except OSError:
+        return "load average n/a"
+
+
+def series_label(r: dict, lab: str) -> str:
+    """Plot label of one run's series: solver and resolution, plus the MPS series' name (raw, smoothed)."""
+    name = "MPS" if r["solver"] == "mps" else "VOF (interFoam)"
+    return f"{name} {r['resolution']}" + ("" if r["solver"] == "foam" else f" {lab}")

@@ -45,6 +45,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from compare.gallery import completed, floats, launch, solver_list  # noqa: E402
+from compare.gallery import machine_load as _load, moving_average as smooth, series_label as _label  # noqa: E402
 
 DATA = ROOT / "data" / "akyildiz_unal2006_pitch_pressure.csv"
 MOTION = ROOT / "data" / "akyildiz_unal2006_pitch_motion.csv"
@@ -70,15 +71,6 @@ def read_data() -> dict:
     """{transducer: (t [s], p [kPa])} of the experiment."""
     d = np.loadtxt(DATA, delimiter=",", comments="#", skiprows=6)
     return {int(k): (d[d[:, 0] == k, 1], d[d[:, 0] == k, 2]) for k in np.unique(d[:, 0])}
-
-
-def smooth(t, p, window: float):
-    """Centred moving average of p over |t_j - t_i| <= window / 2."""
-    t, p = np.asarray(t, float), np.asarray(p, float)
-    c = np.concatenate([[0.0], np.cumsum(p)])
-    lo = np.searchsorted(t, t - 0.5 * window * (1 + 1e-9), side="left")
-    hi = np.searchsorted(t, t + 0.5 * window * (1 + 1e-9), side="right")
-    return (c[hi] - c[lo]) / (hi - lo)
 
 
 def harmonic(t, p, omega: float = OMEGA) -> tuple[float, float, float]:
@@ -139,13 +131,6 @@ def evaluate(run: Path, solver: str, data: dict) -> dict:
     return {"series": series, "scores": scores}
 
 
-def _load() -> str:
-    try:
-        return "load average %.2f, %.2f, %.2f" % os.getloadavg()
-    except OSError:
-        return "load average n/a"
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--solver", default="mps,foam", help="comma-separated: mps, foam")
@@ -194,11 +179,6 @@ def main(argv=None) -> int:
     write_report(ROOT / a.report, runs, data, (load0, _load()))
     print(f"[validate] wrote {a.report}")
     return 0
-
-
-def _label(r: dict, lab: str) -> str:
-    name = "MPS" if r["solver"] == "mps" else "VOF (interFoam)"
-    return f"{name} {r['resolution']}" + ("" if r["solver"] == "foam" else f" {lab}")
 
 
 def plot(path: Path, runs: list, data: dict) -> None:

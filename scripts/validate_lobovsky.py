@@ -51,6 +51,7 @@ from pathlib import Path
 import numpy as np
 
 from compare.gallery import completed, floats, launch, solver_list
+from compare.gallery import machine_load as _load, moving_average as smooth, series_label as _label
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "data" / "lobovsky2014_dambreak_pressure.csv"
@@ -76,15 +77,6 @@ def read_data() -> dict:
 def nondim(t, p, rho: float, g: float, h: float = H):
     """(t*, p*) = (t sqrt(g / H), p / (rho g H))."""
     return np.asarray(t, float) * math.sqrt(g / h), np.asarray(p, float) / (rho * g * h)
-
-
-def smooth(t, p, window: float):
-    """Centred moving average of p over |t_j - t_i| <= window / 2 (any sampling; the ends average fewer)."""
-    t, p = np.asarray(t, float), np.asarray(p, float)
-    c = np.concatenate([[0.0], np.cumsum(p)])
-    lo = np.searchsorted(t, t - 0.5 * window * (1 + 1e-9), side="left")
-    hi = np.searchsorted(t, t + 0.5 * window * (1 + 1e-9), side="right")
-    return (c[hi] - c[lo]) / (hi - lo)
 
 
 def arrival(ts, ps, threshold: float = P_ARR) -> float:
@@ -167,13 +159,6 @@ def read_probes(run: Path):
     return d[:, 0], d[:, 1:], float(fl.get("rho", 1000.0)), float(fl.get("g", 9.81))
 
 
-def _load() -> str:
-    try:
-        return "load average %.2f, %.2f, %.2f" % os.getloadavg()
-    except OSError:
-        return "load average n/a"
-
-
 def evaluate(run: Path, solver: str, data: dict, dx: float) -> dict:
     """{"series": {label: {sensor: (t*, p*)}}, "scores": {label: {sensor: score}}} of one run folder."""
     t, p, rho, g = read_probes(run)
@@ -230,11 +215,6 @@ def main(argv=None) -> int:
     write_report(report, runs, data, a, (load0, load1))
     print(f"[validate] wrote {a.report}")
     return 0
-
-
-def _label(r: dict, lab: str) -> str:
-    name = "MPS" if r["solver"] == "mps" else "VOF (interFoam)"
-    return f"{name} {r['resolution']}" + ("" if r["solver"] == "foam" else f" {lab}")
 
 
 def plot(path: Path, runs: list, data: dict) -> None:

@@ -226,41 +226,13 @@ def number_density(i, pos, ptr, idx, re, n):
 
 
 @body
-def surface_flag(i, pos, ptype, n, ptr, idx, c, surf, fmag):
-    """Free-surface flag: eq. (8) for fluid particles, the number density alone for wall particles
-    (a dry wall particle has only wall and dummy neighbours); dummies are never surface."""
-    if ptype[i] == DUMMY:
-        surf[i] = 0
-        fmag[i] = 0.0
-        return
-    fx = 0.0
-    fy = 0.0
-    fz = 0.0
-    for k in range(ptr[i], ptr[i + 1]):
-        j = idx[k]
-        dx = pos[i, 0] - pos[j, 0]
-        dy = pos[i, 1] - pos[j, 1]
-        dz = pos[i, 2] - pos[j, 2]
-        r = math.sqrt(dx * dx + dy * dy + dz * dz)
-        if r > 0.0:
-            s = surface_term(r, weight(r, c.re_n), c.d_over_n0)
-            fx += s * dx
-            fy += s * dy
-            fz += s * dz
-    f = math.sqrt(fx * fx + fy * fy + fz * fz)
-    fmag[i] = f
-    if ptype[i] == WALL:
-        # a wall particle's neighbourhood is one-sided by construction: density test only
-        surf[i] = 1 if wall_is_dry(n[i], c.n0, c.beta_wall) else 0
-    else:
-        surf[i] = 1 if is_surface(n[i], f, c.n0, c.fmag0, c.alpha, c.beta, c.delta) else 0
-
-
-@body
 def density_and_surface_flag(i, pos, ptype, ptr, idx, c, n, surf, fmag):
-    """:func:`number_density` (at c.re_n) and :func:`surface_flag` of particle i in one pass over its
-    neighbours (each weight evaluated once; the flag needs only its own n_i).  The same sums in the same
-    order as the two bodies: the same bits (tests/mps/test_cpu_backend_checks.py)."""
+    """Number density n_i (eq. 3 at c.re_n, as :func:`number_density`) and the free-surface flag of
+    particle i, in one pass over its neighbours (each weight evaluated once; the flag needs only its own
+    n_i): eq. (8) for fluid particles, the number density alone for wall particles (a dry wall particle
+    has only wall and dummy neighbours: its neighbourhood is one-sided by construction); dummies are
+    never surface.  n_i has the bits of :func:`number_density` (the same sum in the same order;
+    tests/mps/test_cpu_backend_checks.py)."""
     s = 0.0
     fx = 0.0
     fy = 0.0
@@ -743,7 +715,7 @@ def divergence(i, pos, vel, ptr, idx, re, d_over_n0, out):
 
 
 #: the bodies a backend wraps in its loop (name -> function)
-STAGES = {f.__name__: f for f in (move_walls, move_fluid, predict, collide, number_density, surface_flag,
-                                   ppe_row, finish_surface, finish_dummy, pressure_correct,
-                                   pressure_correct_difference, shift)}
+STAGES = {f.__name__: f for f in (move_walls, move_fluid, predict, collide, number_density, density_and_surface_flag,
+                                   surface_value, ppe_row, finish_surface, finish_dummy, wall_pressure_fluid,
+                                   pressure_correct, pressure_correct_difference, shift)}
 OPERATORS = {f.__name__: f for f in (gradient, laplacian, divergence)}

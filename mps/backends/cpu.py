@@ -151,7 +151,7 @@ class CPUBackend(Backend):
         K.move_fluid(st.pos, st.vel, st.ptype, st.c)
 
     def density_and_surface(self, st):
-        # one pass for both (bodies.density_and_surface_flag; the same bits as number_density + surface_flag)
+        # one pass for both (bodies.density_and_surface_flag; n has the bits of number_density)
         K.density_and_surface(st.pos, st.ptype, st.ptr, st.idx, st.c, st.n, st.surf, st.fmag)
 
     def surface_values(self, st):

@@ -150,12 +150,6 @@ def number_density(pos, ptr, idx, re, n):
 
 
 @njit(parallel=True, cache=True)
-def surface_flags(pos, ptype, n, ptr, idx, c, surf, fmag):
-    for i in prange(pos.shape[0]):
-        B.surface_flag(i, pos, ptype, n, ptr, idx, c, surf, fmag)
-
-
-@njit(parallel=True, cache=True)
 def density_and_surface(pos, ptype, ptr, idx, c, n, surf, fmag):
     for i in prange(pos.shape[0]):
         B.density_and_surface_flag(i, pos, ptype, ptr, idx, c, n, surf, fmag)

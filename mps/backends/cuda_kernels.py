@@ -94,7 +94,6 @@ b_move_fluid = _body(B.move_fluid)
 b_predict = _body(B.predict)
 b_collide = _body(B.collide)
 b_number_density = _body(B.number_density)
-b_surface_flag = _body(B.surface_flag)
 b_density_and_surface_flag = _body(B.density_and_surface_flag)
 b_surface_value = _body(B.surface_value)
 b_ppe_row = _body(B.ppe_row)
@@ -430,14 +429,8 @@ def build(dtype_name: str, tpb: int) -> SimpleNamespace:
             b_number_density(i, pos, ptr, idx, re, n)
 
     @cuda.jit
-    def surface_flags(pos, ptype, n, ptr, idx, c, surf, fmag):
-        i = cuda.grid(1)
-        if i < pos.shape[0]:
-            b_surface_flag(i, pos, ptype, n, ptr, idx, c, surf, fmag)
-
-    @cuda.jit
     def density_and_surface(pos, ptype, ptr, idx, c, n, surf, fmag):
-        """number_density and surface_flags in one kernel (bodies.density_and_surface_flag)."""
+        """Number density and surface flags in one kernel (bodies.density_and_surface_flag)."""
         i = cuda.grid(1)
         if i < pos.shape[0]:
             b_density_and_surface_flag(i, pos, ptype, ptr, idx, c, n, surf, fmag)
@@ -708,7 +701,6 @@ def signatures(dtype_name: str) -> dict:
         "collide": (V, V, I8, I32, I32, C, V, V),
         "move_fluid": (V, V, I8, C),
         "number_density": (V, I32, I32, float64, S),
-        "surface_flags": (V, I8, S, I32, I32, C, I8, S),
         "density_and_surface": (V, I8, I32, I32, C, S, I8, S),
         "surface_values": (V, S, I8, I8, I32, I32, C, S),
         "assemble_ppe": (V, V, I8, I8, S, I32, I32, C, S, S, S, S),

@@ -56,19 +56,40 @@ def test_nan_position_raises_in_ensure_neighbours(which):
         b.ensure_neighbours(st)
 
 
-def test_fused_density_and_surface_pass_gives_the_bits_of_the_two_stages():
-    """bodies.density_and_surface_flag (one neighbour pass, issue 12) against number_density + surface_flag on a
-    disordered state with a free surface, splashes and dry walls (1.2 Hz, 0.4 s at 30 mm): the same bits."""
+def test_density_and_surface_pass_against_a_python_evaluation_of_eqs_3_and_8():
+    """bodies.density_and_surface_flag (one neighbour pass for n and the surface flags, issue 12) on a disordered
+    state with a free surface, splashes and dry walls (1.2 Hz, 0.4 s at 30 mm): n with the bits of the
+    number_density stage, |F| to rounding and every flag as a Python loop over the shared formulas gives them
+    (eq. 3; eq. 8 for fluid particles, the density test for walls, never a dummy).  Before the fusion the
+    two-stage version gave the same bits (commit of the fusion)."""
+    import math
+
     from mps.backends import cpu_kernels as K
+    from mps.physics.kernels import DUMMY, WALL, is_surface, surface_term, wall_is_dry, weight
 
     cfg, prm, b, st = _state()
     t = 0.0
     while t < 0.4 - 1e-9:
         t = advance(b, st, cfg, t).t
-    n1, s1, f1 = np.empty_like(st.n), np.empty_like(st.surf), np.empty_like(st.fmag)
+    n1 = np.empty_like(st.n)
     K.number_density(st.pos, st.ptr, st.idx, st.c.re_n, n1)
-    K.surface_flags(st.pos, st.ptype, n1, st.ptr, st.idx, st.c, s1, f1)
     n2, s2, f2 = np.empty_like(st.n), np.empty_like(st.surf), np.empty_like(st.fmag)
     K.density_and_surface(st.pos, st.ptype, st.ptr, st.idx, st.c, n2, s2, f2)
-    assert np.array_equal(n1, n2) and np.array_equal(s1, s2) and np.array_equal(f1, f2)
+    assert np.array_equal(n1, n2)
+    c = st.c
+    for i in range(st.pos.shape[0]):
+        f = np.zeros(3)
+        for j in st.idx[st.ptr[i]:st.ptr[i + 1]]:
+            d = st.pos[i] - st.pos[j]
+            r = math.sqrt(float(d @ d))
+            if r > 0.0:
+                f += surface_term(r, weight(r, c.re_n), c.d_over_n0) * d
+        fm = float(np.linalg.norm(f))
+        if st.ptype[i] == DUMMY:
+            want, fm = 0, 0.0
+        elif st.ptype[i] == WALL:
+            want = int(wall_is_dry(n1[i], c.n0, c.beta_wall))
+        else:
+            want = int(is_surface(n1[i], fm, c.n0, c.fmag0, c.alpha, c.beta, c.delta))
+        assert s2[i] == want and abs(f2[i] - fm) <= 1e-12 * max(1.0, fm), (i, s2[i], want, f2[i], fm)
     assert 0 < int(s2[st.ptype == 0].sum()) < int((st.ptype == 0).sum()) and s2[st.ptype == 1].any()
