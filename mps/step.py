@@ -143,7 +143,7 @@ def tank_force(backend, st, rig: RigidState | None = None) -> tuple[np.ndarray, 
     if reaction_force_exact(prm):
         f = (fw if prm.wall_pressure_fluid else fp) + fv
     else:
-        f = fw + fp + fv
+        f = fw + (fp + fv)  # the former order of the sums: the same bits as before
     return f, fw
 
 
