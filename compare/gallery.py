@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -65,3 +66,19 @@ def series_label(r: dict, lab: str) -> str:
     """Plot label of one run's series: solver and resolution, plus the MPS series' name (raw, smoothed)."""
     name = "MPS" if r["solver"] == "mps" else "VOF (interFoam)"
     return f"{name} {r['resolution']}" + ("" if r["solver"] == "foam" else f" {lab}")
+
+
+def run_or_reuse(name: str, solver: str, tag: str, out: Path, reuse: bool, run) -> dict:
+    """Run one solver into ``out`` (``run()``; skipped with ``reuse`` when ``out`` holds a completed run), read
+    its summary.json and return the page's record: solver, resolution (``tag``), size, run folder, reused,
+    status and wall time [s] (the solver's own, else this call's).  A run that did not complete is said."""
+    w0 = time.time()
+    reused = reuse and completed(out)
+    if not reused:
+        run()
+    summ = json.loads((Path(out) / "summary.json").read_text())
+    if summ.get("status") != "completed":
+        print(f"{name} {solver} {tag}: run status {summ.get('status')!r}: {summ.get('message', '')}", flush=True)
+    size = f"{summ['particles']['fluid']} fluid particles" if solver == "mps" else f"{summ['cells']} cells"
+    return {"solver": solver, "resolution": tag, "size": size, "run": str(out), "reused": reused,
+            "status": summ.get("status"), "wall_s": float(summ.get("wall_time_s") or (time.time() - w0))}

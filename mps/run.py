@@ -87,9 +87,10 @@ def build_particles(cfg: C.Config):
     v0 = initial_velocity(cfg)
     vel[nf:, 0] = v0
     if cfg.tank_motion.has_heave or cfg.tank_motion.has_pitch:  # the rigid velocity of each wall point at t = 0
-        _, _, vx, vz, _, _, om, px, pz = rigid_state(cfg, 0.0).walls
-        vel[nf:, 0] = vx + om * (pos[nf:, 2] - pz)
-        vel[nf:, 2] = vz - om * (pos[nf:, 0] - px)
+        from .backends.cpu_kernels import move_walls
+
+        at0 = pos.copy()
+        move_walls(at0, vel, ptype, pos, rigid_state(cfg, 0.0).walls)  # the step's own body (pitch 0 at t = 0)
     if lay.velocity is not None:
         vel[:nf] = lay.velocity
     z_top = pos[:nf, 2].max() + 0.5 * cfg.mps.dx

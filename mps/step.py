@@ -126,7 +126,7 @@ def rigid_state(cfg: Config, t: float) -> RigidState:
     return RigidState(cfg.tank_motion, cfg.motion.pivot, t)
 
 
-def tank_force(backend, st, rig: RigidState | None = None) -> tuple[np.ndarray, np.ndarray]:
+def tank_force(backend, st, rig: RigidState) -> tuple[np.ndarray, np.ndarray]:
     """(force on the tank, wall-pressure integral) of the state, from the backend's terms (fp: the
     gradient's wall reactions, fv: viscous and collision reactions, fw: the wall-pressure integral).
 
@@ -138,8 +138,7 @@ def tank_force(backend, st, rig: RigidState | None = None) -> tuple[np.ndarray, 
     """
     prm = st.prm
     fp, fv, fw = backend.tank_force(st)
-    if rig is not None:
-        fw = rig.rotate(fw)  # the wall normals are the tank frame's: the integral turns with the tank
+    fw = rig.rotate(fw)  # the wall normals are the tank frame's: the integral turns with the tank
     if reaction_force_exact(prm):
         f = (fw if prm.wall_pressure_fluid else fp) + fv
     else:

@@ -32,11 +32,9 @@ of the period).  The VOF series is scored raw.  No pass criterion is set (issue 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -44,7 +42,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from compare.gallery import completed, floats, launch, solver_list  # noqa: E402
+from compare.gallery import floats, launch, run_or_reuse, solver_list  # noqa: E402
 from compare.gallery import machine_load as _load, moving_average as smooth, series_label as _label  # noqa: E402
 
 DATA = ROOT / "data" / "akyildiz_unal2006_pitch_pressure.csv"
@@ -157,24 +155,15 @@ def main(argv=None) -> int:
         for res in floats(a.dx if solver == "mps" else a.cell_size):
             tag = (f"dx{res:g}" + (f"-{a.scheme}" if a.scheme else "")) if solver == "mps" else f"h{res:g}"
             out = (ROOT / a.out / f"akyildiz_2006-{solver}-{tag}").resolve()
-            w0 = time.time()
-            reused = a.reuse and completed(out)
-            if not reused:
-                run_solver(solver, res, a, out)
-            summ = json.loads((out / "summary.json").read_text())
-            if summ.get("status") != "completed":
-                print(f"akyildiz {solver} {tag}: run status {summ.get('status')!r}: {summ.get('message', '')}", flush=True)
-            size = (f"{summ['particles']['fluid']} fluid particles" if solver == "mps" else f"{summ['cells']} cells")
-            r = {"solver": solver, "resolution": tag, "size": size, "run": str(out), "reused": reused,
-                 "status": summ.get("status"), "wall_s": float(summ.get("wall_time_s") or (time.time() - w0)),
-                 **evaluate(out, solver, data)}
+            r = run_or_reuse("akyildiz", solver, tag, out, a.reuse, lambda: run_solver(solver, res, a, out))
+            r.update({**evaluate(out, solver, data)})
             for lab, sc in r["scores"].items():
                 for k, v in sc.items():
                     print(f"akyildiz {solver} {tag} {lab} transducer {k}: rel L2 {v['rel_l2']:.3f}, r {v['corr']:.3f}, "
                           f"mean {v['mean_sim']:.3f} vs {v['mean_exp']:.3f} kPa ({v['offset']:+.3f}), first harmonic "
                           f"{v['amp_sim']:.3f} vs {v['amp_exp']:.3f} kPa ({v['amp_err']:+.1%}), phase {v['phase_deg']:+.1f} deg "
                           f"over {v['n']} points", flush=True)
-            print(f"akyildiz {solver} {tag}: {size}, wall {r['wall_s']:.0f} s", flush=True)
+            print(f"akyildiz {solver} {tag}: {r['size']}, wall {r['wall_s']:.0f} s", flush=True)
             runs.append(r)
     write_report(ROOT / a.report, runs, data, (load0, _load()))
     print(f"[validate] wrote {a.report}")

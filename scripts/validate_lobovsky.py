@@ -44,13 +44,12 @@ import json
 import math
 import os
 import sys
-import time
 import tomllib
 from pathlib import Path
 
 import numpy as np
 
-from compare.gallery import completed, floats, launch, solver_list
+from compare.gallery import floats, launch, run_or_reuse, solver_list
 from compare.gallery import machine_load as _load, moving_average as smooth, series_label as _label
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -190,17 +189,8 @@ def main(argv=None) -> int:
         for res in floats(a.dx if solver == "mps" else a.cell_size):
             tag = f"dx{res:g}" if solver == "mps" else f"h{res:g}"
             out = (ROOT / a.out / f"lobovsky_2014-{solver}-{tag}").resolve()
-            w0 = time.time()
-            reused = a.reuse and completed(out)
-            if not reused:
-                run_solver(solver, res, a, out)
-            summ = json.loads((out / "summary.json").read_text())
-            if summ.get("status") != "completed":
-                print(f"lobovsky {solver} {tag}: run status {summ.get('status')!r}: {summ.get('message', '')}", flush=True)
-            size = (f"{summ['particles']['fluid']} fluid particles" if solver == "mps" else f"{summ['cells']} cells")
-            r = {"solver": solver, "resolution": tag, "spacing": res, "size": size, "run": str(out), "reused": reused,
-                 "status": summ.get("status"), "wall_s": float(summ.get("wall_time_s") or (time.time() - w0)),
-                 **evaluate(out, solver, data, res)}
+            r = run_or_reuse("lobovsky", solver, tag, out, a.reuse, lambda: run_solver(solver, res, a, out))
+            r.update({"spacing": res, **evaluate(out, solver, data, res)})
             for lab, sc in r["scores"].items():
                 for s, v in sc.items():
                     print(f"lobovsky {solver} {tag} {lab} sensor {s}: arrival t* {v['arr_sim']:.3f} (exp {v['arr_exp']:.3f}, "
@@ -208,7 +198,7 @@ def main(argv=None) -> int:
                           f"(exp {v['peak1']['exp']:.3f} at {v['peak1']['t_exp']:.2f}, {v['peak1']['err']:+.1%}); "
                           f"plateau {v['plateau']['sim']:.3f} (exp {v['plateau']['exp']:.3f}); rel L2 {v['rel_l2']:.3f}, "
                           f"r {v['corr']:.3f} over {v['n']} points", flush=True)
-            print(f"lobovsky {solver} {tag}: {size}, wall {r['wall_s']:.0f} s", flush=True)
+            print(f"lobovsky {solver} {tag}: {r['size']}, wall {r['wall_s']:.0f} s", flush=True)
             runs.append(r)
     load1 = _load()
     report = ROOT / a.report

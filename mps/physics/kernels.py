@@ -118,6 +118,19 @@ def collision_impulse(approach, mass_ratio, restitution):
 
 
 @njit(inline="always", cache=True)
+def fluid_side_term(p_j, rho, gz, ax, dx, dz):
+    """The hydrostatic step p_j + rho (g - a_tank).(r_w - r_j) from a point j to a point w (here: one fluid
+    neighbour's estimate of a wall particle's pressure; hydrostatic_extrapolation's dummy step too),
+    (dx, dz) = r_w - r_j, gravity (0, 0, gz), tank acceleration (ax, 0, 0); not clamped (a surface
+    particle's P = 0 above the wall gives the wall its hydrostatic share).
+
+    mps.wall_pressure = "fluid": the wall pressure the force and the probes read, taken from the fluid
+    side instead of the wall particle's own one-sided PPE row (the weighted mean of these terms, as in
+    the generalized wall boundary of Adami, Hu & Adams 2012 JCP 231:7057, eq. 27, here for output)."""
+    return p_j + rho * (-ax * dx + gz * dz)
+
+
+@njit(inline="always", cache=True)
 def hydrostatic_extrapolation(p_wall, rho, gx, gz, ax, dx, dz):
     """Dummy pressure from its wall particle: p_w + rho (g - a_tank).(r_d - r_w), never below 0.
 
@@ -126,7 +139,7 @@ def hydrostatic_extrapolation(p_wall, rho, gx, gz, ax, dx, dz):
     """
     if p_wall <= 0.0:
         return 0.0 * p_wall
-    p = p_wall + rho * ((gx - ax) * dx + gz * dz)
+    p = fluid_side_term(p_wall, rho, gz, ax - gx, dx, dz)  # the same hydrostatic step (gx = 0: the same bits)
     return p if p > 0.0 else 0.0 * p
 
 
@@ -137,18 +150,6 @@ def rigid_acceleration(ax, az, alpha, omega, cx, cz, x, z):
     rx = x - cx
     rz = z - cz
     return ax + alpha * rz - omega * omega * rx, az - alpha * rx - omega * omega * rz
-
-
-@njit(inline="always", cache=True)
-def fluid_side_term(p_j, rho, gz, ax, dx, dz):
-    """One fluid neighbour's estimate of a wall particle's pressure: p_j + rho (g - a_tank).(r_w - r_j),
-    (dx, dz) = r_w - r_j, gravity (0, 0, gz), tank acceleration (ax, 0, 0); not clamped (a surface
-    particle's P = 0 above the wall gives the wall its hydrostatic share).
-
-    mps.wall_pressure = "fluid": the wall pressure the force and the probes read, taken from the fluid
-    side instead of the wall particle's own one-sided PPE row (the weighted mean of these terms, as in
-    the generalized wall boundary of Adami, Hu & Adams 2012 JCP 231:7057, eq. 27, here for output)."""
-    return p_j + rho * (-ax * dx + gz * dz)
 
 
 # ----------------------------------------------------------------------------- scheme lab (issue 11)
