@@ -68,9 +68,13 @@ STAGES = ("move_walls", "ensure_neighbours", "predict", "collide", "move_fluid",
           "assemble_ppe", "solve_ppe", "finish_pressure", "correct", "tank_force")
 
 
-def stage_profile(case: str, dx: float, steps: int) -> dict:
-    """Wall time per stage of mps.step.advance (each backend method timed around its call)."""
-    cfg = resolve_config(case, [{"mps": {"dx": dx}, "motion": {"frequency": 1.2}, "time": {"output_interval": 0.0}}])
+def stage_profile(case: str, dx: float, steps: int, sets: list[str] = ()) -> dict:
+    """Wall time per stage of mps.step.advance (each backend method timed around its call); ``sets``:
+    SECTION.KEY=VALUE overrides (--set)."""
+    from .config import parse_override
+
+    cfg = resolve_config(case, [{"mps": {"dx": dx}, "motion": {"frequency": 1.2}, "time": {"output_interval": 0.0}},
+                                *map(parse_override, sets)])
     sim = Simulation(cfg)
     be = sim.backend
     for _ in range(5):
@@ -154,7 +158,7 @@ def main(argv=None):
     ap.add_argument("--compare", metavar="KEY=A,B", help="time-to-solution of variants of one key, e.g. mps.ppe_solver=pcg_jacobi,amg")
     ap.add_argument("--cases", default="cyl2d", help=f"--compare: comma-separated presets ({', '.join(PRESETS)})")
     ap.add_argument("--t-sim", type=float, default=1.0, help="--compare: simulated seconds per run")
-    ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="--compare: for every variant")
+    ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE", help="--compare: for every variant; --stages: for the profiled run")
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--json", help="also write the rows to this file")
     ap.add_argument("--stages", metavar="CASE:DX", help="instead: time per stage of one case, e.g. cylinder_sway_2d:0.01")
@@ -175,7 +179,7 @@ def main(argv=None):
         return
     if a.stages:
         case, dx = a.stages.split(":")
-        r = stage_profile(case, float(dx), a.steps)
+        r = stage_profile(case, float(dx), a.steps, a.set)
         print(f"\nmachine: {cpu_name()}, numba threads {numba.get_num_threads()}, load average "
               f"{os.getloadavg()[0]:.2f}; {r['case']} l0 = {r['l0_m']} m, {r['particles']:,} particles, {r['steps']} steps\n")
         print("| stage | ms/step | share |")

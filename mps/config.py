@@ -54,6 +54,8 @@ class MPS:
     ppe_rtol: float = 1.0e-8  # -, relative residual of the PPE solve
     ppe_maxiter: int = 5000  # -, iteration limit of the PPE solve
     ppe_solver: str = "pcg_jacobi"  # "pcg_jacobi" | "amg": CG preconditioned by smoothed-aggregation AMG (PyAMG; CPU only)
+    #                                 | "pcg_ssor": CG preconditioned by SSOR, Eisenstat's form (serial; CPU only)
+    ssor_omega: float = 1.5  # -, "pcg_ssor": relaxation factor of the SSOR preconditioner, 0 < omega < 2
     amg_reuse: int = 5  # steps, "amg": the hierarchy is rebuilt every amg_reuse solves (1 = every step; make bench-ppe)
     collision: bool = True  # particle collision model (Lee et al. 2011); off = the paper's scheme alone
     collision_distance: float = 0.8  # l0, pairs closer than this collide (0.5 let 1.2 Hz splashes through the wall)
@@ -109,7 +111,7 @@ CHOICES = {
     ("mps", "dummy_pressure"): ("hydrostatic", "parent", "zero"),
     ("mps", "dtype"): ("float64", "float32"),
     ("mps", "dt_mode"): ("fixed", "adaptive"),
-    ("mps", "ppe_solver"): ("pcg_jacobi", "amg"),
+    ("mps", "ppe_solver"): ("pcg_jacobi", "amg", "pcg_ssor"),
     ("mps", "gradient"): ("symmetric", "difference", "corrected", "corrected_stab", "corrected_pair"),
     ("mps", "shift"): ("none", "fickian", "ops"),
     ("mps", "wall_slip"): ("no_slip", "free_slip"),
@@ -281,6 +283,7 @@ def validate(cfg: Config) -> None:
     _range(0.0 < m2.ppe_rtol < 1.0, "mps.ppe_rtol", m2.ppe_rtol, "0 < rtol < 1")
     _range(m2.ppe_maxiter >= 1, "mps.ppe_maxiter", m2.ppe_maxiter, ">= 1")
     _range(m2.amg_reuse >= 1, "mps.amg_reuse", m2.amg_reuse, ">= 1 step")
+    _range(0.0 < m2.ssor_omega < 2.0, "mps.ssor_omega", m2.ssor_omega, "0 < omega < 2 (SSOR is a positive preconditioner only there)")
     _range(0.0 < m2.collision_distance < 1.0, "mps.collision_distance", m2.collision_distance, "0 < d < 1 (l0)")
     _range(0.0 <= m2.collision_restitution <= 1.0, "mps.collision_restitution", m2.collision_restitution, "0 <= e <= 1")
     _range(0.0 <= m2.skin <= 1.0, "mps.skin", m2.skin, "0 <= skin <= 1 (l0)")

@@ -174,6 +174,9 @@ class CPUBackend(Backend):
             st.amg_age += 1
             it, res = K.pcg_preconditioned(diag, vals, st.ptr, st.idx, rhs, x, st.prm.ppe_rtol, st.prm.ppe_maxiter,
                                            st.amg)
+        elif st.prm.ppe_solver == PPE_SOLVERS["pcg_ssor"]:
+            it, res = K.pcg_ssor(diag, vals, st.ptr, st.idx, rhs, x, st.prm.ppe_rtol, st.prm.ppe_maxiter,
+                                 st.prm.ssor_omega)
         else:
             # the matrix without its explicit zeros (same terms in the same order: the same bits)
             if st.cvals is None or st.cvals.shape[0] < vals.shape[0]:

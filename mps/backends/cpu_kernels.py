@@ -468,3 +468,153 @@ def pcg_preconditioned(diag, vals, ptr, idx, b, x, rtol, maxiter, precond):
         res = math.sqrt(_dot(r, r)) / bnorm
         it += 1
     return it, res
+
+
+# ----------------------------------------------------------------------------- SSOR-preconditioned CG
+@njit(cache=True)
+def split_triangles(vals, ptr, idx, lptr, lidx, lval, uptr, uidx, uval):
+    """The off-diagonal part of the PPE matrix as its strictly lower (j < i) and strictly upper
+    (j > i) triangles, explicit zeros dropped, each in CSR form (rows in the particle order, the
+    neighbour order kept within a row)."""
+    n = ptr.shape[0] - 1
+    ml = 0
+    mu = 0
+    lptr[0] = 0
+    uptr[0] = 0
+    for i in range(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            v = vals[k]
+            if v == 0.0:
+                continue
+            j = idx[k]
+            if j < i:
+                lidx[ml] = j
+                lval[ml] = v
+                ml += 1
+            else:
+                uidx[mu] = j
+                uval[mu] = v
+                mu += 1
+        lptr[i + 1] = ml
+        uptr[i + 1] = mu
+
+
+@njit(cache=True)
+def _lower_residual_norm2(dh, s, lptr, lidx, lval, rh, tmp):
+    """|r|^2 of the true residual r = (Dh + L) S^-1 rh, from the preconditioned one rh."""
+    n = rh.shape[0]
+    for i in range(n):
+        tmp[i] = rh[i] / s[i]
+    rr = 0.0
+    for i in range(n):
+        acc = dh[i] * tmp[i]
+        for k in range(lptr[i], lptr[i + 1]):
+            acc += lval[k] * tmp[lidx[k]]
+        rr += acc * acc
+    return rr
+
+
+@njit(cache=True)
+def pcg_ssor(diag, vals, ptr, idx, b, x, rtol, maxiter, omega):
+    """Conjugate gradients preconditioned by symmetric successive over-relaxation (SSOR), in the
+    form of Eisenstat (1981), warm-started from x; stops at the rule of :func:`pcg` on the true
+    residual, |b - A x| <= rtol |b|.  Returns (iters, rel. residual).
+
+    With A = L + D + L^T and Dh = D / omega, the SSOR preconditioner is M ~ (Dh + L) Dh^-1 (Dh + L^T)
+    (symmetric positive definite for 0 < omega < 2).  CG runs on the split system
+    Ah = S (Dh + L)^-1 A (Dh + L^T)^-1 S, S = Dh^(1/2), whose product costs one backward and one
+    forward triangular sweep (A = (Dh + L) + (Dh + L^T) + (D - 2 Dh), Eisenstat's trick): about one
+    matrix-vector product per iteration, the cost of a Jacobi-PCG iteration, for 2.5-3x fewer
+    iterations on the 2D PPE (BENCHMARKS.md, issue 12).  x is updated with the backward sweep's
+    vector t = (Dh + L^T)^-1 S p, so the solution needs no extra sweep.  The true residual
+    r = (Dh + L) S^-1 rh (half a product) is evaluated when the preconditioned residual, scaled by
+    its start value, says the rule may hold, and every fourth iteration otherwise.
+
+    The sweeps are sequential (row i needs rows j < i): one thread, the same bits on any core count.
+    Identity rows (Dirichlet, dummies) are decoupled and stay at their values."""
+    n = b.shape[0]
+    nnz = ptr[n]
+    lptr = np.empty(n + 1, np.int64)
+    uptr = np.empty(n + 1, np.int64)
+    lidx = np.empty(nnz, idx.dtype)
+    uidx = np.empty(nnz, idx.dtype)
+    lval = np.empty(nnz)
+    uval = np.empty(nnz)
+    split_triangles(vals, ptr, idx, lptr, lidx, lval, uptr, uidx, uval)
+    dh = np.empty(n)
+    s = np.empty(n)
+    kk = np.empty(n)
+    for i in range(n):
+        dh[i] = diag[i] / omega
+        s[i] = math.sqrt(dh[i])
+        kk[i] = diag[i] - 2.0 * dh[i]
+    r = np.empty(n)
+    bn = 0.0
+    rr = 0.0
+    for i in range(n):
+        acc = diag[i] * x[i]
+        for k in range(lptr[i], lptr[i + 1]):
+            acc += lval[k] * x[lidx[k]]
+        for k in range(uptr[i], uptr[i + 1]):
+            acc += uval[k] * x[uidx[k]]
+        ri = b[i] - acc
+        r[i] = ri
+        bn += b[i] * b[i]
+        rr += ri * ri
+    bnorm = math.sqrt(bn)
+    if bnorm == 0.0:
+        for i in range(n):
+            x[i] = 0.0
+        return 0, 0.0
+    res = math.sqrt(rr) / bnorm
+    if res <= rtol:
+        return 0, res
+    rh = np.empty(n)
+    tmp = np.empty(n)
+    for i in range(n):  # rh = S (Dh + L)^-1 r
+        acc = r[i]
+        for k in range(lptr[i], lptr[i + 1]):
+            acc -= lval[k] * tmp[lidx[k]]
+        tmp[i] = acc / dh[i]
+    rho = 0.0
+    for i in range(n):
+        rh[i] = s[i] * tmp[i]
+        rho += rh[i] * rh[i]
+    scale = res / math.sqrt(rho)  # |r| / |rh| at the start: the estimate of the true residual
+    p = rh.copy()
+    t = np.empty(n)
+    v = np.empty(n)
+    q = np.empty(n)
+    it = 0
+    while it < maxiter:
+        for i in range(n - 1, -1, -1):  # t = (Dh + L^T)^-1 S p
+            acc = s[i] * p[i]
+            for k in range(uptr[i], uptr[i + 1]):
+                acc -= uval[k] * t[uidx[k]]
+            t[i] = acc / dh[i]
+        pq = 0.0
+        for i in range(n):  # q = Ah p = S (t + (Dh + L)^-1 (S p + (D - 2 Dh) t))
+            acc = s[i] * p[i] + kk[i] * t[i]
+            for k in range(lptr[i], lptr[i + 1]):
+                acc -= lval[k] * v[lidx[k]]
+            vi = acc / dh[i]
+            v[i] = vi
+            qi = s[i] * (t[i] + vi)
+            q[i] = qi
+            pq += p[i] * qi
+        alpha = rho / pq
+        rho_new = 0.0
+        for i in range(n):
+            x[i] += alpha * t[i]
+            rh[i] -= alpha * q[i]
+            rho_new += rh[i] * rh[i]
+        it += 1
+        if scale * math.sqrt(rho_new) <= 4.0 * rtol or it % 4 == 0 or it == maxiter:
+            res = math.sqrt(_lower_residual_norm2(dh, s, lptr, lidx, lval, rh, tmp)) / bnorm
+            if res <= rtol:
+                break
+        beta = rho_new / rho
+        rho = rho_new
+        for i in range(n):
+            p[i] = rh[i] + beta * p[i]
+    return it, res

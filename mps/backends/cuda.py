@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from .base import Backend, BackendError, DivergenceError, HostParticles, StepParams
+from .base import PPE_SOLVERS, Backend, BackendError, DivergenceError, HostParticles, StepParams
 from .bodies import consts
 
 
@@ -245,8 +245,9 @@ class CUDABackend(Backend):
     # -- state -------------------------------------------------------------------------
     def check_params(self, prm: StepParams) -> None:
         if prm.ppe_solver != 0:
-            raise BackendError("mps.ppe_solver = 'amg' is a CPU solver (PyAMG); the cuda backend runs its own "
-                               "Jacobi-PCG: use mps.ppe_solver = 'pcg_jacobi' or --backend cpu")
+            name = {v: k for k, v in PPE_SOLVERS.items()}[prm.ppe_solver]
+            raise BackendError(f"mps.ppe_solver = '{name}' is a CPU solver (AMG: PyAMG; SSOR: sequential sweeps); "
+                               "the cuda backend runs its own Jacobi-PCG: use mps.ppe_solver = 'pcg_jacobi' or --backend cpu")
 
     def create(self, host: HostParticles, prm: StepParams) -> CUDAState:
         self.check_params(prm)
