@@ -10,6 +10,7 @@ the CPU backend and solved by each candidate, in one process on the same machine
   aggregation), the set-up shown apart; both with OpenBLAS held to one thread (unlimited, its
   threads spin against numba's and the set-up took 2.1 s instead of 0.13 s under load);
 * ``splu``: a sparse direct solve (SuperLU, 2D sizes), the factorisation shown apart;
+* ``ssor-pcg``: what ``mps.ppe_solver = "pcg_ssor"`` runs (``cpu_kernels.pcg_ssor``, Eisenstat's form);
 * ``ilu-cg``: CG with an incomplete-LU preconditioner (scipy ``spilu``, drop tolerance 1e-4);
 * ``amg (mps, fresh)``: what ``mps.ppe_solver = "amg"`` runs (``cpu_kernels.pcg_preconditioned`` with
   the CPU backend's V-cycle), the hierarchy set up on each system;
@@ -17,7 +18,7 @@ the CPU backend and solved by each candidate, in one process on the same machine
   of them (the first solve is left out of the mean: ages 1 .. steps - 1).
 
 Then (``--loop N``, default 20) the time loop itself: from the state at t0, N steps with each
-``mps.ppe_solver`` variant (``pcg_jacobi``, ``amg`` with ``mps.amg_reuse`` = 1, 5, 10, 20): ms per
+``mps.ppe_solver`` variant (``pcg_jacobi``, ``amg`` with ``mps.amg_reuse`` = 1, 5, 10, 20, ``pcg_ssor``): ms per
 step and per solve (set-ups included), iterations, the solver's residual and the largest
 difference of Fx from the Jacobi-PCG steps relative to the largest |Fx| (the load's sensitivity
 to the solver).
@@ -155,7 +156,10 @@ def loop_variants(sim, steps: int, variants) -> list[dict]:
 #: reference for the force column: Jacobi-PCG itself, stopped 100 x tighter
 LOOP_VARIANTS = [("pcg_jacobi", "pcg_jacobi", 1, None), ("pcg_jacobi, ppe_rtol 1e-10", "pcg_jacobi", 1, 1e-10),
                  ("amg, amg_reuse 1", "amg", 1, None), ("amg, amg_reuse 5", "amg", 5, None),
-                 ("amg, amg_reuse 10", "amg", 10, None), ("amg, amg_reuse 20", "amg", 20, None)]
+                 ("amg, amg_reuse 10", "amg", 10, None), ("amg, amg_reuse 20", "amg", 20, None),
+                 ("pcg_ssor", "pcg_ssor", 1, None)]
+#: mps.ssor_omega of the captured-system rows (the config's default)
+SSOR_OMEGA = 1.5
 
 
 def solve_all(system, rtol: float, reused=None) -> list[dict]:
@@ -185,6 +189,10 @@ def solve_all(system, rtol: float, reused=None) -> list[dict]:
         t = time.perf_counter()
         it, _ = K.pcg(diag, vals, ptr, idx, b, x, rtol, 100000)
         row(name, x, it, time.perf_counter() - t)
+    x = x0.copy()
+    t = time.perf_counter()
+    it, _ = K.pcg_ssor(diag, vals, ptr, idx, b, x, rtol, 100000, SSOR_OMEGA)
+    row(f"ssor-pcg (omega {SSOR_OMEGA})", x, it, time.perf_counter() - t)
     try:
         import pyamg
 
@@ -236,6 +244,7 @@ def main(argv=None):
     sim, systems = capture(a.case, a.t0, a.steps)
     rtol = sim.cfg.mps.ppe_rtol
     K.pcg(*systems[0][:5], systems[0][5].copy(), rtol, 10)  # compile before timing
+    K.pcg_ssor(*systems[0][:5], systems[0][5].copy(), rtol, 10, SSOR_OMEGA)
     reused = _Setup()
     CPUBackend._amg_setup(reused, *systems[0][:4])
     per = {}

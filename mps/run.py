@@ -36,7 +36,7 @@ from . import checkpoint as ckpt
 from . import config as C
 from . import outputs, preflight
 from .backends import get_backend
-from .backends.base import DivergenceError, HostParticles
+from .backends.base import PPE_SOLVERS, DivergenceError, HostParticles
 from .cases import get_case
 from .guards import CHECK_EVERY, PPE_STALL_STEPS, default_guards, during_step, power_bound  # noqa: F401 (re-exported)
 from .physics.kernels import DUMMY, FLUID, WALL
@@ -166,7 +166,8 @@ class Simulation:
     def __init__(self, cfg: C.Config, backend: str = "cpu"):
         self.cfg = cfg
         self.backend = get_backend(backend, cfg.mps.dtype)
-        self.prm, self.lattice = step_params(cfg)
+        prm, self.lattice = step_params(cfg)
+        self.prm = self.backend.resolve_params(prm)  # mps.ppe_solver = "auto" -> the backend's solver
         self.backend.check_params(self.prm)
         self.host0, self.layout = build_particles(cfg)
         self.counts = particle_counts(self.host0)
@@ -323,6 +324,7 @@ class Simulation:
             "solver": "mps", "case": cfg.case, "dim": cfg.dim, "backend": self.backend.name,
             "dtype": str(self.backend.dtype), "particles": self.counts, "l0_m": cfg.mps.dx,
             "dt_mode": cfg.mps.dt_mode, "dt_s": None if cfg.adaptive else self.prm.dt,  # adaptive: diagnostics.csv's dt
+            "ppe_solver": {v: k for k, v in PPE_SOLVERS.items()}[self.prm.ppe_solver],  # after mps.ppe_solver = "auto"
             "t_end_s": t_end, "force_scaling": (f"2D: per-metre force x tank.length = {cfg.tank.length:g} m"
                                                 if cfg.dim == 2 else "3D: whole tank"),
             "liquid_mass_kg": self.liquid_mass,

@@ -6,6 +6,7 @@ its own arrays (numpy on the CPU, device arrays on a GPU).  Host copies are made
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,7 +68,7 @@ class StepParams:
 
 
 #: mps.ppe_solver -> StepParams.ppe_solver
-PPE_SOLVERS = {"pcg_jacobi": 0, "amg": 1, "pcg_ssor": 2}
+PPE_SOLVERS = {"pcg_jacobi": 0, "amg": 1, "pcg_ssor": 2, "auto": -1}
 
 
 @dataclass
@@ -105,6 +106,16 @@ class Backend:
 
     def describe(self) -> dict:
         return {"backend": self.name, "dtype": str(self.dtype)}
+
+    #: what mps.ppe_solver = "auto" (the default) means on this backend
+    auto_ppe_solver = "pcg_jacobi"
+
+    def resolve_params(self, prm: StepParams) -> StepParams:
+        """The step parameters with this backend's choices filled in: mps.ppe_solver = "auto" becomes
+        :attr:`auto_ppe_solver`."""
+        if prm.ppe_solver == PPE_SOLVERS["auto"]:
+            return dataclasses.replace(prm, ppe_solver=PPE_SOLVERS[self.auto_ppe_solver])
+        return prm
 
     def check_params(self, prm: StepParams) -> None:
         """Raise BackendError (one line) for options this backend does not run; called before the

@@ -2,6 +2,8 @@
 :mod:`bodies`) on numpy arrays."""
 from __future__ import annotations
 
+import dataclasses
+
 import numba
 import numpy as np
 
@@ -41,6 +43,8 @@ class CPUState:
         self.pos_at_list = self.pos.copy()
         self.ptr = None
         self.idx = None
+        self.sptr = self.sidx = None  # the pairs within re_n + skin (the re_n stages; ensure_neighbours)
+        self.longest_row = 0  # of the last neighbour list (its one-sweep build's room per row)
         self.vals = None
         self.fluid = self.ptype == 0
         self.n_builds = 0
@@ -103,8 +107,19 @@ class _VCycle:
 class CPUBackend(Backend):
     name = "cpu"
 
+    def resolve_params(self, prm: StepParams) -> StepParams:
+        """mps.ppe_solver = "auto": SSOR-PCG in 2D, Jacobi-PCG in 3D (issue 12, BENCHMARKS.md "SSOR-
+        preconditioned CG", both on 2 threads: in 2D SSOR takes 2.5-3x fewer iterations at about the cost
+        of a Jacobi iteration, 0.77x the wall time on the cylinder and 0.54x on the 0.6 m deep tank; in 3D
+        its serial sweeps lose to the parallel Jacobi-PCG, 1.22x).  The choice depends on the case only,
+        never on the thread count, so a run gives the same bits on any core count."""
+        if prm.ppe_solver == PPE_SOLVERS["auto"]:
+            name = "pcg_ssor" if prm.dim == 2 else "pcg_jacobi"
+            return dataclasses.replace(prm, ppe_solver=PPE_SOLVERS[name])
+        return prm
+
     def create(self, host: HostParticles, prm: StepParams) -> CPUState:
-        st = CPUState(host, prm, self.dtype)
+        st = CPUState(host, self.resolve_params(prm), self.dtype)
         self.ensure_neighbours(st, force=True)
         return st
 
@@ -132,7 +147,12 @@ class CPUBackend(Backend):
             raise DivergenceError("non-finite particle positions")
         if np.any(lo < lo0 - size) or np.any(hi > hi0 + size):
             raise DivergenceError("particles left the tank (more than one tank size outside the walls)")
-        st.ptr, st.idx = K.neighbour_list(st.pos, st.prm.cutoff)
+        # one sweep with room for the last list's longest row + 25 % (a longer row repeats the sweep); the
+        # short list (sptr, sidx) holds the pairs within re_n + skin for the stages that sum over re_n only
+        # (number density, surface, gradient, shift, collisions): in 3D about a third of the pairs, in 2D
+        # about half (issue 12; the same bits: cpu_kernels.short_list)
+        st.ptr, st.idx, st.sptr, st.sidx, st.longest_row = K.sized_neighbour_list(
+            st.pos, st.prm.cutoff, st.prm.re_n + st.prm.skin, (st.longest_row * 5) // 4 + 8)
         st.vals = np.zeros(st.idx.shape[0], self.dtype)
         st.pos_at_list[:] = st.pos
         st.n_builds += 1
@@ -144,7 +164,7 @@ class CPUBackend(Backend):
         st.vel, st.vel_tmp = st.vel_tmp, st.vel
 
     def collide(self, st):
-        K.collide(st.pos, st.vel, st.ptype, st.ptr, st.idx, st.c, st.vel_tmp, st.dv_coll)
+        K.collide(st.pos, st.vel, st.ptype, st.sptr, st.sidx, st.c, st.vel_tmp, st.dv_coll)
         st.vel, st.vel_tmp = st.vel_tmp, st.vel
 
     def move_fluid(self, st):
@@ -152,10 +172,10 @@ class CPUBackend(Backend):
 
     def density_and_surface(self, st):
         # one pass for both (bodies.density_and_surface_flag; n has the bits of number_density)
-        K.density_and_surface(st.pos, st.ptype, st.ptr, st.idx, st.c, st.n, st.surf, st.fmag)
+        K.density_and_surface(st.pos, st.ptype, st.sptr, st.sidx, st.c, st.n, st.surf, st.fmag)
 
     def surface_values(self, st):
-        K.surface_values(st.pos, st.p, st.ptype, st.surf, st.ptr, st.idx, st.c, st.ps)
+        K.surface_values(st.pos, st.p, st.ptype, st.surf, st.sptr, st.sidx, st.c, st.ps)
 
     def assemble_ppe(self, st):
         K.assemble_ppe(st.pos, st.vel, st.ptype, st.surf, st.n, st.ptr, st.idx, st.c, st.ps, st.diag, st.vals,
@@ -219,18 +239,18 @@ class CPUBackend(Backend):
         K.finish_pressure(st.p, st.ptype, st.surf, st.ps, st.parent, st.pos, st.c, tuple(float(v) for v in mo))
 
     def wall_pressure(self, st, mo):
-        K.wall_pressure_fluid(st.pos, st.p, st.ptype, st.ptr, st.idx, st.c, tuple(float(v) for v in mo), st.pw)
+        K.wall_pressure_fluid(st.pos, st.p, st.ptype, st.sptr, st.sidx, st.c, tuple(float(v) for v in mo), st.pw)
 
     def output_pressure(self, st):
         return (st.pw if st.prm.wall_pressure_fluid else st.p).copy()
 
     def correct(self, st):
         correct = K.pressure_correct_difference if st.c.gradient else K.pressure_correct
-        correct(st.pos, st.vel, st.p, st.ptype, st.ptr, st.idx, st.c, st.pos_tmp, st.fwall)
+        correct(st.pos, st.vel, st.p, st.ptype, st.sptr, st.sidx, st.c, st.pos_tmp, st.fwall)
         st.pos, st.pos_tmp = st.pos_tmp, st.pos
 
     def shift(self, st):
-        K.shift(st.pos, st.vel, st.ptype, st.surf, st.ptr, st.idx, st.c, st.pos_tmp)
+        K.shift(st.pos, st.vel, st.ptype, st.surf, st.sptr, st.sidx, st.c, st.pos_tmp)
         st.pos, st.pos_tmp = st.pos_tmp, st.pos
 
     def tank_force(self, st):

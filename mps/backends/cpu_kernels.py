@@ -63,45 +63,126 @@ def build_cells(pos, h):
 
 
 @njit(parallel=True, cache=True)
-def _neighbour_pass(pos, cutoff, lo, h, ncell, start, order, ptr, idx, counts, fill):
-    """One sweep over the 3^3 cells around each particle: count the pairs closer than ``cutoff``
-    (``fill`` false, into ``counts``) or write them into row i of the CSR list (``fill`` true)."""
+def _sorted_positions(pos, order):
+    out = np.empty((order.shape[0], 3))
+    for k in prange(order.shape[0]):
+        for a in range(3):
+            out[k, a] = pos[order[k], a]
+    return out
+
+
+@njit(parallel=True, cache=True)
+def _neighbour_pass(pos, spos, cutoff, cutoff2, lo, h, ncell, start, order, cap, tmp, counts, tmp2, counts2):
+    """One sweep over the 3^3 cells around each particle: the pairs closer than ``cutoff``, written to
+    row i's slot tmp[i * cap : (i + 1) * cap] (as many as fit) and counted in ``counts[i]`` (all of
+    them); those also closer than ``cutoff2`` likewise into tmp2 / counts2 (the short list).  The
+    candidates are read from ``spos``, the positions in cell order (contiguous per cell)."""
     c2 = cutoff * cutoff
+    d2 = cutoff2 * cutoff2
     for i in prange(pos.shape[0]):
-        cx = min(max(int((pos[i, 0] - lo[0]) / h), 0), ncell[0] - 1)
-        cy = min(max(int((pos[i, 1] - lo[1]) / h), 0), ncell[1] - 1)
-        cz = min(max(int((pos[i, 2] - lo[2]) / h), 0), ncell[2] - 1)
-        m = ptr[i] if fill else 0
+        xi = pos[i, 0]
+        yi = pos[i, 1]
+        zi = pos[i, 2]
+        cx = min(max(int((xi - lo[0]) / h), 0), ncell[0] - 1)
+        cy = min(max(int((yi - lo[1]) / h), 0), ncell[1] - 1)
+        cz = min(max(int((zi - lo[2]) / h), 0), ncell[2] - 1)
+        m = 0
+        m2 = 0
+        base = i * cap
         for ax in range(max(cx - 1, 0), min(cx + 2, ncell[0])):
             for ay in range(max(cy - 1, 0), min(cy + 2, ncell[1])):
                 for az in range(max(cz - 1, 0), min(cz + 2, ncell[2])):
                     c = (ax * ncell[1] + ay) * ncell[2] + az
                     for k in range(start[c], start[c + 1]):
-                        j = order[k]
-                        if j == i:
-                            continue
-                        dx = pos[j, 0] - pos[i, 0]
-                        dy = pos[j, 1] - pos[i, 1]
-                        dz = pos[j, 2] - pos[i, 2]
-                        if dx * dx + dy * dy + dz * dz < c2:
-                            if fill:
-                                idx[m] = j
+                        dx = spos[k, 0] - xi
+                        dy = spos[k, 1] - yi
+                        dz = spos[k, 2] - zi
+                        r2 = dx * dx + dy * dy + dz * dz
+                        if r2 < c2:
+                            j = order[k]
+                            if j == i:
+                                continue
+                            if m < cap:
+                                tmp[base + m] = j
                             m += 1
-        if not fill:
-            counts[i] = m
+                            if r2 < d2:
+                                if m2 < cap:
+                                    tmp2[base + m2] = j
+                                m2 += 1
+        counts[i] = m
+        counts2[i] = m2
+
+
+@njit(parallel=True, cache=True)
+def _gather_rows(tmp, cap, ptr, idx):
+    for i in prange(ptr.shape[0] - 1):
+        base = i * cap
+        for m in range(ptr[i + 1] - ptr[i]):
+            idx[ptr[i] + m] = tmp[base + m]
 
 
 def neighbour_list(pos, cutoff):
-    """All pairs closer than ``cutoff`` (cell-linked list, O(N)); CSR (ptr, idx), each row sorted."""
+    """All pairs closer than ``cutoff`` (cell-linked list, O(N)); CSR (ptr, idx): see :func:`sized_neighbour_list`."""
+    ptr, idx, _, _, _ = sized_neighbour_list(pos, cutoff, 0.0, 0)
+    return ptr, idx
+
+
+def sized_neighbour_list(pos, cutoff, cutoff2, cap):
+    """All pairs closer than ``cutoff`` (cell-linked list, O(N)) as CSR (ptr int64, idx int32), each row
+    in the cells' order (the order every stage sums in), and the same for the pairs closer than
+    ``cutoff2`` <= cutoff (the short list of :func:`short_list`, the same rows filtered in order).  One
+    sweep when every row fits in ``cap`` slots (the caller passes the last list's longest row plus a
+    margin; the sweep is repeated with the longest row found when one does not fit): the same lists
+    as a count-then-fill pair of sweeps.  Returns (ptr, idx, sptr, sidx, longest row)."""
     h = float(cutoff)
     lo, ncell, start, order = build_cells(pos, h)
-    counts = np.empty(pos.shape[0], np.int64)
-    ptr = np.zeros(pos.shape[0] + 1, np.int64)
-    _neighbour_pass(pos, h, lo, h, ncell, start, order, ptr, np.empty(0, np.int64), counts, False)
-    np.cumsum(counts, out=ptr[1:])
-    idx = np.empty(ptr[-1], np.int64)
-    _neighbour_pass(pos, h, lo, h, ncell, start, order, ptr, idx, counts, True)
-    return ptr, idx
+    spos = _sorted_positions(pos, order)
+    n = pos.shape[0]
+    counts = np.empty(n, np.int64)
+    counts2 = np.empty(n, np.int64)
+    cap = int(cap) if cap > 0 else 64
+    while True:
+        tmp = np.empty(n * cap, np.int32)
+        tmp2 = np.empty(n * cap, np.int32)
+        _neighbour_pass(pos, spos, h, float(cutoff2), lo, h, ncell, start, order, cap, tmp, counts, tmp2, counts2)
+        longest = int(counts.max()) if n else 0
+        if longest <= cap:
+            break
+        cap = longest
+    out = []
+    for t, cnt in ((tmp, counts), (tmp2, counts2)):
+        ptr = np.zeros(n + 1, np.int64)
+        np.cumsum(cnt, out=ptr[1:])
+        idx = np.empty(ptr[-1], np.int32)
+        _gather_rows(t, cap, ptr, idx)
+        out += [ptr, idx]
+    return out[0], out[1], out[2], out[3], longest
+
+
+@njit(cache=True)
+def short_list(pos, ptr, idx, cutoff):
+    """The pairs of the CSR list (ptr, idx) closer than ``cutoff``, in the same order within each row:
+    the list of the stages that sum over the number-density radius re_n only (issue 12).  With
+    cutoff = re_n + skin it holds, until the next rebuild, every pair within re_n (the rebuild rule:
+    no particle moves more than skin / 2), so each such stage adds the same nonzero terms in the same
+    order as over the full list (the pairs left out contribute exact zeros): the same bits."""
+    n = ptr.shape[0] - 1
+    c2 = cutoff * cutoff
+    sptr = np.empty(n + 1, np.int64)
+    sidx = np.empty(idx.shape[0], idx.dtype)
+    m = 0
+    sptr[0] = 0
+    for i in range(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            dx = pos[j, 0] - pos[i, 0]
+            dy = pos[j, 1] - pos[i, 1]
+            dz = pos[j, 2] - pos[i, 2]
+            if dx * dx + dy * dy + dz * dz < c2:
+                sidx[m] = j
+                m += 1
+        sptr[i + 1] = m
+    return sptr, sidx[:m].copy()
 
 
 @njit(parallel=True, cache=True)

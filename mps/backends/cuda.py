@@ -244,12 +244,13 @@ class CUDABackend(Backend):
 
     # -- state -------------------------------------------------------------------------
     def check_params(self, prm: StepParams) -> None:
-        if prm.ppe_solver != 0:
+        if self.resolve_params(prm).ppe_solver != PPE_SOLVERS["pcg_jacobi"]:
             name = {v: k for k, v in PPE_SOLVERS.items()}[prm.ppe_solver]
             raise BackendError(f"mps.ppe_solver = '{name}' is a CPU solver (AMG: PyAMG; SSOR: sequential sweeps); "
                                "the cuda backend runs its own Jacobi-PCG: use mps.ppe_solver = 'pcg_jacobi' or --backend cpu")
 
     def create(self, host: HostParticles, prm: StepParams) -> CUDAState:
+        prm = self.resolve_params(prm)
         self.check_params(prm)
         st = CUDAState(self, host, prm)
         self._init_constants(st)

@@ -15,6 +15,7 @@ checks run on the device, unchanged.
 """
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import json
 import math
@@ -149,6 +150,7 @@ def _race_free_correct(pos, vel, p, ptype, ptr, idx, prm):
 
 
 def _one_case(case, overrides, full, stop_at="assemble_ppe"):
+    from mps.backends.base import PPE_SOLVERS
     from mps.backends.cpu import CPUBackend
     from mps.backends.cuda import CUDABackend
     from mps.run import build_particles, resolve_config
@@ -156,6 +158,9 @@ def _one_case(case, overrides, full, stop_at="assemble_ppe"):
 
     cfg = resolve_config(case, [overrides])
     prm, _ = step_params(cfg)
+    # the CPU reference runs the GPU's PPE algorithm (mps.ppe_solver = "auto" is SSOR-PCG on a 2D CPU
+    # run): the stages are compared to rounding, so the solves must be the same iteration by iteration
+    prm = dataclasses.replace(prm, ppe_solver=PPE_SOLVERS["pcg_jacobi"])
     host, _ = build_particles(cfg)
     cpu, gpu = CPUBackend("float64"), CUDABackend("float64")
     t0 = time.perf_counter()
@@ -312,7 +317,8 @@ def runs(all_cases=False):
         ov = copy.deepcopy(TINY.get(case, {}))
         cfg0 = resolve_config(case, [ov])
         dt = cfg0.dt
-        ov = C.merge(ov, {"mps": {"dtype": dtype}, "output": {"progress": False},
+        # both backends on the GPU's PPE algorithm (the CPU's "auto" is SSOR-PCG in 2D): compared to rounding
+        ov = C.merge(ov, {"mps": {"dtype": dtype, "ppe_solver": "pcg_jacobi"}, "output": {"progress": False},
                           "time": {"t_end": dt * (1 + 1e-9), "output_interval": dt}})
         if case == "hydrostatic_cylinder":
             ov["output"]["probes"] = [[0.0, 0.0, -cfg0.tank.radius]]

@@ -27,3 +27,48 @@ def test_coincident_and_far_points():
     ptr, idx = K.neighbour_list(pos, 0.02)
     assert list(idx[ptr[0]:ptr[1]]) == [1]
     assert list(idx[ptr[2]:ptr[3]]) == [3]
+
+
+def _two_sweep_reference(pos, cutoff):
+    """The count-then-fill list the one-sweep build replaced: the same cells, in the same order."""
+    lo, ncell, start, order = K.build_cells(pos, cutoff)
+    rows = []
+    for i in range(pos.shape[0]):
+        c = [min(max(int((pos[i, a] - lo[a]) / cutoff), 0), ncell[a] - 1) for a in range(3)]
+        row = []
+        for ax in range(max(c[0] - 1, 0), min(c[0] + 2, ncell[0])):
+            for ay in range(max(c[1] - 1, 0), min(c[1] + 2, ncell[1])):
+                for az in range(max(c[2] - 1, 0), min(c[2] + 2, ncell[2])):
+                    cc = (ax * ncell[1] + ay) * ncell[2] + az
+                    for j in order[start[cc]:start[cc + 1]]:
+                        if j != i and np.sum((pos[j] - pos[i]) ** 2) < cutoff ** 2:
+                            row.append(j)
+        rows.append(row)
+    return rows
+
+
+@pytest.mark.parametrize("cap", [0, 3, 1000])
+def test_one_sweep_list_has_the_cell_order_whatever_the_room(cap):
+    """Issue 12: rows that do not fit the room given repeat the sweep; the list (and each row's order,
+    which sets every stage's summation order) is the same for any room."""
+    rng = np.random.default_rng(7)
+    pos = np.zeros((400, 3))
+    pos[:, [0, 2]] = rng.uniform(0.0, 0.2, size=(400, 2))
+    ptr, idx, sptr, sidx, longest = K.sized_neighbour_list(pos, 0.03, 0.02, cap)
+    ref = _two_sweep_reference(pos, 0.03)
+    assert [idx[ptr[i]:ptr[i + 1]].tolist() for i in range(400)] == ref
+    assert longest == max(len(r) for r in ref) and idx.dtype == np.int32
+    short = K.short_list(pos, ptr, idx, 0.02)  # the short list of the same sweep = the long one filtered
+    assert np.array_equal(short[0], sptr) and np.array_equal(short[1], sidx)
+
+
+def test_short_list_keeps_the_pairs_within_its_radius_in_order():
+    rng = np.random.default_rng(8)
+    pos = np.zeros((300, 3))
+    pos[:, :] = rng.uniform(0.0, 0.15, size=(300, 3))
+    ptr, idx = K.neighbour_list(pos, 0.04)
+    sptr, sidx = K.short_list(pos, ptr, idx, 0.025)
+    for i in range(300):
+        row = idx[ptr[i]:ptr[i + 1]]
+        keep = [j for j in row if np.sum((pos[j] - pos[i]) ** 2) < 0.025 ** 2]
+        assert sidx[sptr[i]:sptr[i + 1]].tolist() == keep

@@ -243,3 +243,20 @@ def test_amg_sigterm_then_resume_reproduces_the_uninterrupted_run(tmp_path):
     assert r.returncode == 0, r.stderr
     for name in FILES:
         assert (out / name).read_bytes() == (a_dir / name).read_bytes(), name
+
+
+# -- mps.ppe_solver = "pcg_ssor" (issue 12): no solver state; the warm start is the checkpoint's pressure
+SSOR = [*ARGS, "--set", 'mps.ppe_solver="pcg_ssor"']
+
+
+def test_ssor_sigterm_then_resume_reproduces_the_uninterrupted_run(tmp_path):
+    a_dir = tmp_path / "A"
+    p = mps("run", *SSOR, "--out", str(a_dir), "--quiet")
+    assert p.returncode == 0, p.stderr
+    out = tmp_path / "B"
+    p = _interrupt(out, SSOR)
+    assert p.returncode == 130, p.stderr
+    r = mps("run", "--resume", str(out), "--quiet")
+    assert r.returncode == 0, r.stderr
+    for name in FILES:
+        assert (out / name).read_bytes() == (a_dir / name).read_bytes(), name
