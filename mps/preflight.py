@@ -10,7 +10,7 @@ Everything here is an *estimate* from the tank geometry and ``mps.dx`` (no parti
   pair count of the initial lattice within the neighbour-list radius, plus the interpreter and
   its libraries (``BASE_BYTES``); compared with ``MemAvailable`` of /proc/meminfo;
 * time: particles x steps / a stated rate per backend and dimension (``RATES``, measured on this
-  project's 2-core Xeon with one numba thread, BENCHMARKS.md); PPE iterations grow with N, so
+  project's 2-core machines with 2 numba threads, BENCHMARKS.md); PPE iterations grow with N, so
   for sizes well beyond the measured ones the estimate is optimistic.
 
 A run whose memory estimate exceeds the available memory is refused with one line naming
@@ -35,9 +35,10 @@ BYTES_PER_PAIR = 16
 BYTES_PER_PAIR_AMG = 40
 #: Python, numpy, scipy, numba and their compiled kernels (peak RSS of a 1,329-particle run: 0.22 GiB)
 BASE_BYTES = 250 * 2**20
-#: particle-steps per second, one numba thread on the 2-core Xeon of BENCHMARKS.md ("Speed"); the
-#: CUDA figure is a stated guess (no measurement on a GPU recorded yet)
-RATES = {("cpu", 2): 1.3e5, ("cpu", 3): 7.0e4, ("cuda", 2): 1.0e7, ("cuda", 3): 1.0e7}
+#: particle-steps per second on this project's 2-core machines with 2 numba threads, rounded down from
+#: BENCHMARKS.md "Issue 12, session 8" (2D cylinder 10 mm, 10 s: 2.9e5 with the default SSOR-PCG; the
+#: 3D cylinder 20 mm, 10 s: 1.14e5); the CUDA figure is a stated guess (no measurement on a GPU yet)
+RATES = {("cpu", 2): 2.5e5, ("cpu", 3): 1.1e5, ("cuda", 2): 1.0e7, ("cuda", 3): 1.0e7}
 
 
 @dataclass(frozen=True)

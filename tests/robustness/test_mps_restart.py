@@ -191,8 +191,11 @@ def test_two_identical_cpu_runs_give_identical_files(straight, tmp_path):
 
 
 # -- the adaptive time step (issue 12): dt is a function of the state at each step, so a resumed run
-# takes the same steps; 1.2 Hz at dx = 0.03 m sets dt from the Courant limit for part of the run
-ADAPTIVE = [*ARGS, "--set", 'mps.dt_mode="adaptive"', "--set", "mps.dt_max=0.006"]  # 4 x the fixed 1.5 ms
+# takes the same steps; 1.2 Hz at dx = 0.03 m sets dt from the Courant limit for part of the run (courant_max
+# 0.1: the limit binds above 0.5 m/s; with the default 0.2 it bound only while a splash particle exceeded 1 m/s,
+# which a round-off change of the PPE solve (SSOR for Jacobi, session 8) removed: largest speed 1.46 -> 0.91 m/s)
+ADAPTIVE = [*ARGS, "--set", 'mps.dt_mode="adaptive"', "--set", "mps.dt_max=0.006",  # 4 x the fixed 1.5 ms
+            "--set", "mps.courant_max=0.1"]
 
 
 @pytest.fixture(scope="module")
