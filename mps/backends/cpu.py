@@ -258,13 +258,12 @@ class CPUBackend(Backend):
         reaction of the wall terms of the pressure gradient, that of the viscous term and the collisions,
         and the wall-pressure integral (of the fluid-side wall pressure with mps.wall_pressure = "fluid")."""
         p = st.prm
-        fp = st.fwall[st.fluid].sum(axis=0, dtype=np.float64) * p.volume
-        fv = st.fvisc[st.fluid].sum(axis=0, dtype=np.float64) * (-p.rho * p.volume)
-        fv -= st.dv_coll[st.fluid].sum(axis=0, dtype=np.float64) * (p.rho * p.volume / p.dt)
-        wall = st.area > 0
-        pr = st.pw if p.wall_pressure_fluid else st.p
-        fw = (pr[wall, None] * st.area[wall, None] * st.normal[wall]).sum(axis=0, dtype=np.float64)
-        return fp, fv, fw
+        sp, sv, sc, fw = (np.empty(3) for _ in range(4))
+        K.force_sums(st.fwall, st.fvisc, st.dv_coll, st.fluid, st.pw if p.wall_pressure_fluid else st.p, st.area,
+                     st.normal, sp, sv, sc, fw)
+        fv = sv * (-p.rho * p.volume)
+        fv -= sc * (p.rho * p.volume / p.dt)
+        return sp * p.volume, fv, fw
 
     def kinetic_energy(self, st):
         v = st.vel[st.fluid]

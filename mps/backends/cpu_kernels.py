@@ -162,7 +162,9 @@ def sized_neighbour_list(pos, cutoff, cutoff2, cap):
 @njit(cache=True)
 def short_list(pos, ptr, idx, cutoff):
     """The pairs of the CSR list (ptr, idx) closer than ``cutoff``, in the same order within each row:
-    the list of the stages that sum over the number-density radius re_n only (issue 12).  With
+    the list of the stages that sum over the number-density radius re_n only (issue 12).  The backend
+    gets it from the same sweep as the full list (:func:`sized_neighbour_list`); this separate filter
+    is the definition that sweep is tested against (tests/mps/test_neighbours.py).  With
     cutoff = re_n + skin it holds, until the next rebuild, every pair within re_n (the rebuild rule:
     no particle moves more than skin / 2), so each such stage adds the same nonzero terms in the same
     order as over the full list (the pairs left out contribute exact zeros): the same bits."""
@@ -699,3 +701,26 @@ def pcg_ssor(diag, vals, ptr, idx, b, x, rtol, maxiter, omega):
         for i in range(n):
             p[i] = rh[i] + beta * p[i]
     return it, res
+
+
+# ----------------------------------------------------------------------------- tank-force sums
+@njit(cache=True)
+def force_sums(fwall, fvisc, dv_coll, fluid, pr, area, normal, fp, fv, fc, fw):
+    """The sums of CPUBackend.tank_force in one serial pass, in particle order (the order of numpy's
+    axis-0 reduction of the masked arrays it replaces, so the same bits): fp = sum fwall, fv = sum fvisc,
+    fc = sum dv_coll over the fluid particles; fw = sum pr A n over the particles with a wall area."""
+    for a in range(3):
+        fp[a] = 0.0
+        fv[a] = 0.0
+        fc[a] = 0.0
+        fw[a] = 0.0
+    for i in range(fluid.shape[0]):
+        if fluid[i]:
+            for a in range(3):
+                fp[a] += fwall[i, a]
+                fv[a] += fvisc[i, a]
+                fc[a] += dv_coll[i, a]
+        if area[i] > 0:
+            s = pr[i] * area[i]
+            for a in range(3):
+                fw[a] += s * normal[i, a]
