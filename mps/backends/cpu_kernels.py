@@ -650,7 +650,7 @@ def pcg_ssor(diag, vals, ptr, idx, b, x, rtol, maxiter, omega):
             x[i] = 0.0
         return 0, 0.0
     res = math.sqrt(rr) / bnorm
-    if res <= rtol:
+    if not res > rtol:  # converged, or a NaN in the system: no iteration, x as given (as pcg's loop test)
         return 0, res
     rh = np.empty(n)
     tmp = np.empty(n)
@@ -694,7 +694,7 @@ def pcg_ssor(diag, vals, ptr, idx, b, x, rtol, maxiter, omega):
         it += 1
         if scale * math.sqrt(rho_new) <= 4.0 * rtol or it % 4 == 0 or it == maxiter:
             res = math.sqrt(_lower_residual_norm2(dh, s, lptr, lidx, lval, rh, tmp)) / bnorm
-            if res <= rtol:
+            if not res > rtol:  # converged (or NaN: stop, as pcg does)
                 break
         beta = rho_new / rho
         rho = rho_new

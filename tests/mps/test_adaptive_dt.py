@@ -65,8 +65,11 @@ def test_adaptive_run_ends_at_t_end_and_reports_its_steps():
 
 
 def test_dt_min_stops_the_run_with_a_clear_message():
-    # at 1.2 Hz the Courant limit falls to about 4 ms at dx = 3 cm: dt_min = 5 ms is hit
-    cfg = resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.03, "dt_min": 0.005, "dt_max": 0.006}, "time": {"t_end": 3.0}},
+    # at 1.2 Hz, dx = 3 cm, courant_max 0.05: the Courant limit falls below dt_min = 5 ms once a fluid
+    # particle passes 0.3 m/s (the liquid reaches 0.9-1.5 m/s; with the default courant_max 0.2 the test
+    # needed 1.2 m/s, which only a splash gave, and a round-off change of the PPE solve removed it)
+    cfg = resolve_config("cylinder_sway_2d", [{"mps": {"dx": 0.03, "dt_min": 0.005, "dt_max": 0.006, "courant_max": 0.05},
+                                              "time": {"t_end": 3.0}},
                                              ADAPTIVE])
     with pytest.raises(RunError, match=r"^adaptive time step .* s \(courant limit, fluid speed .* m/s\) below "
                                        r"mps.dt_min = 0.005 s at step \d+, t = .*: the flow is diverging"):

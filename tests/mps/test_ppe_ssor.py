@@ -122,3 +122,15 @@ def test_cuda_backend_refuses_ssor_with_one_line(tmp_path):
     (line,) = p.stderr.strip().splitlines()
     assert "mps.ppe_solver = 'pcg_ssor'" in line and "pcg_jacobi" in line
     assert not out.exists()
+
+
+def test_ssor_cg_leaves_a_nan_system_alone_as_jacobi_does(systems):
+    """A NaN in the right-hand side (a NaN velocity in the source): no iteration, x as given, residual NaN,
+    so the run's own checks (the neighbour list's finiteness test) stop it where they did with Jacobi-PCG."""
+    diag, vals, ptr, idx, b, x0 = systems["2d"]
+    bad = b.copy()
+    bad[len(b) // 2] = np.nan
+    for solver, extra in ((K.pcg_serial, ()), (K.pcg_ssor, (1.5,))):
+        x = x0.copy()
+        it, res = solver(diag, vals, ptr, idx, bad, x, 1e-8, 50, *extra)
+        assert it == 0 and np.isnan(res) and np.array_equal(x, x0)
