@@ -81,15 +81,16 @@ def test_bad_solver_options_name_the_key():
         resolve_config("cylinder_sway_2d", [{"mps": {"ppe_solver": "amg", "amg_reuse": 0}}])
 
 
-def test_cuda_backend_refuses_amg_with_one_line(tmp_path):
+@pytest.mark.parametrize("solver", ["amg", "pcg_ssor"])
+def test_cuda_backend_refuses_the_cpu_solvers_with_one_line(tmp_path, solver):
     out = tmp_path / "run"
     p = subprocess.run([sys.executable, "-m", "mps", "run", "cylinder_sway_2d", "--dx", "0.03", "--t-end", "0.01",
-                        "--set", 'mps.ppe_solver="amg"', "--backend", "cuda", "--out", str(out), "--quiet"],
+                        "--set", f'mps.ppe_solver="{solver}"', "--backend", "cuda", "--out", str(out), "--quiet"],
                        capture_output=True, text=True, timeout=120,
                        env={**os.environ, "NUMBA_ENABLE_CUDASIM": "1", "NUMBA_NUM_THREADS": "1"})
     if "cuda backend unavailable" in p.stderr:
         pytest.skip(p.stderr.strip())
     assert p.returncode == 2, p.stderr
     (line,) = p.stderr.strip().splitlines()
-    assert "mps.ppe_solver = 'amg'" in line and "pcg_jacobi" in line
+    assert f"mps.ppe_solver = '{solver}'" in line and "pcg_jacobi" in line
     assert not out.exists()

@@ -4,7 +4,8 @@ Checked against what it must be, not against itself: on the captured PPE systems
 cylinder (2D and 3D) it stops at the true residual |b - A x| <= rtol |b| (recomputed here with scipy),
 lands on the direct solution, keeps the Dirichlet/identity rows, needs fewer iterations than
 Jacobi-PCG, and a run with it gives Jacobi-PCG's loads to the solver tolerance, the same bits on any
-thread count.  (The speed: make bench-ppe, make bench, BENCHMARKS.md.)"""
+thread count.  (The speed: make bench-ppe, make bench, BENCHMARKS.md; the CUDA backend's refusal:
+tests/mps/test_ppe_amg.py.)"""
 import os
 import subprocess
 import sys
@@ -108,20 +109,6 @@ def test_bad_omega_names_the_key():
     for om in (0.0, 2.0, -1.0):
         with pytest.raises(ConfigError, match=r"mps\.ssor_omega .*0 < omega < 2"):
             resolve_config("cylinder_sway_2d", [{"mps": {"ppe_solver": "pcg_ssor", "ssor_omega": om}}])
-
-
-def test_cuda_backend_refuses_ssor_with_one_line(tmp_path):
-    out = tmp_path / "run"
-    p = subprocess.run([sys.executable, "-m", "mps", "run", "cylinder_sway_2d", "--dx", "0.03", "--t-end", "0.01",
-                        "--set", 'mps.ppe_solver="pcg_ssor"', "--backend", "cuda", "--out", str(out), "--quiet"],
-                       capture_output=True, text=True, timeout=120,
-                       env={**os.environ, "NUMBA_ENABLE_CUDASIM": "1", "NUMBA_NUM_THREADS": "1"})
-    if "cuda backend unavailable" in p.stderr:
-        pytest.skip(p.stderr.strip())
-    assert p.returncode == 2, p.stderr
-    (line,) = p.stderr.strip().splitlines()
-    assert "mps.ppe_solver = 'pcg_ssor'" in line and "pcg_jacobi" in line
-    assert not out.exists()
 
 
 def test_ssor_cg_leaves_a_nan_system_alone_as_jacobi_does(systems):

@@ -239,13 +239,17 @@ def test_amg_sigterm_then_resume_reproduces_the_uninterrupted_run(tmp_path):
     assert p.returncode == 0, p.stderr
     with np.load(ckpt.list_checkpoints(a_dir)[-1]) as z:
         assert "solver_amg_vals" in z.files and json.loads(str(z["header"]))["solver"]["amg_age"] >= 1
-    out = tmp_path / "B"
-    p = _interrupt(out, AMG)
+    _interrupt_resume_matches(tmp_path / "B", AMG, a_dir)
+
+
+def _interrupt_resume_matches(out, args, straight):
+    """Run ``args`` into ``out``, stop it with SIGTERM, resume it: the files equal the straight run's."""
+    p = _interrupt(out, args)
     assert p.returncode == 130, p.stderr
     r = mps("run", "--resume", str(out), "--quiet")
     assert r.returncode == 0, r.stderr
     for name in FILES:
-        assert (out / name).read_bytes() == (a_dir / name).read_bytes(), name
+        assert (out / name).read_bytes() == (straight / name).read_bytes(), name
 
 
 # -- mps.ppe_solver = "pcg_ssor" (issue 12): no solver state; the warm start is the checkpoint's pressure
@@ -256,10 +260,4 @@ def test_ssor_sigterm_then_resume_reproduces_the_uninterrupted_run(tmp_path):
     a_dir = tmp_path / "A"
     p = mps("run", *SSOR, "--out", str(a_dir), "--quiet")
     assert p.returncode == 0, p.stderr
-    out = tmp_path / "B"
-    p = _interrupt(out, SSOR)
-    assert p.returncode == 130, p.stderr
-    r = mps("run", "--resume", str(out), "--quiet")
-    assert r.returncode == 0, r.stderr
-    for name in FILES:
-        assert (out / name).read_bytes() == (a_dir / name).read_bytes(), name
+    _interrupt_resume_matches(tmp_path / "B", SSOR, a_dir)
