@@ -166,13 +166,13 @@ class Simulation:
     def __init__(self, cfg: C.Config, backend: str = "cpu"):
         self.cfg = cfg
         self.backend = get_backend(backend, cfg.mps.dtype)
-        prm, self.lattice = step_params(cfg)
-        self.prm = self.backend.resolve_params(prm)  # mps.ppe_solver = "auto" -> the backend's solver
+        self.prm, self.lattice = step_params(cfg)
         self.backend.check_params(self.prm)
         self.host0, self.layout = build_particles(cfg)
         self.counts = particle_counts(self.host0)
         self.scale = cfg.tank.length if cfg.dim == 2 else 1.0  # 2D: per metre -> whole tank
         self.state = self.backend.create(self.host0, self.prm)
+        self.prm = self.state.prm  # with the backend's choices (mps.ppe_solver = "auto": Backend.resolve_params)
         self.t = 0.0
         self.step_no = 0
         self.dt_stats = {"min": math.inf, "max": 0.0, "limits": {}}  # adaptive: steps taken in this call

@@ -52,6 +52,7 @@ class CPUState:
         self.amg_source = None  # (diag, vals, ptr, idx) of the matrix it was set up from (checkpoints)
         self.amg_age = 0  # solves since that set-up
         self.cvals = self.cidx = self.cptr = None  # the PPE matrix without explicit zeros (solve_ppe)
+        self.ssor = None  # mps.ppe_solver = "pcg_ssor": (lptr, lidx, lval, uptr, uidx, uval) buffers (solve_ppe)
         lo, hi = self.pos.min(axis=0), self.pos.max(axis=0)
         self.box = (lo, hi, float(np.max(hi - lo)))  # initial extent: particles far outside = diverged
 
@@ -150,7 +151,7 @@ class CPUBackend(Backend):
         # one sweep with room for the last list's longest row + 25 % (a longer row repeats the sweep); the
         # short list (sptr, sidx) holds the pairs within re_n + skin for the stages that sum over re_n only
         # (number density, surface, gradient, shift, collisions): in 3D about a third of the pairs, in 2D
-        # about half (issue 12; the same bits: cpu_kernels.short_list)
+        # about half (issue 12; the same bits: cpu_kernels.sized_neighbour_list)
         st.ptr, st.idx, st.sptr, st.sidx, st.longest_row = K.sized_neighbour_list(
             st.pos, st.prm.cutoff, st.prm.re_n + st.prm.skin, (st.longest_row * 5) // 4 + 8)
         st.vals = np.zeros(st.idx.shape[0], self.dtype)
@@ -195,8 +196,12 @@ class CPUBackend(Backend):
             it, res = K.pcg_preconditioned(diag, vals, st.ptr, st.idx, rhs, x, st.prm.ppe_rtol, st.prm.ppe_maxiter,
                                            st.amg)
         elif st.prm.ppe_solver == PPE_SOLVERS["pcg_ssor"]:
-            it, res = K.pcg_ssor(diag, vals, st.ptr, st.idx, rhs, x, st.prm.ppe_rtol, st.prm.ppe_maxiter,
-                                 st.prm.ssor_omega)
+            n, nnz = x.shape[0], vals.shape[0]
+            if st.ssor is None or st.ssor[1].shape[0] < nnz:  # the triangles' buffers, grown with the list
+                st.ssor = (np.empty(n + 1, np.int64), np.empty(nnz, st.idx.dtype), np.empty(nnz),
+                           np.empty(n + 1, np.int64), np.empty(nnz, st.idx.dtype), np.empty(nnz))
+            K.split_triangles(vals, st.ptr, st.idx, *st.ssor)
+            it, res = K.pcg_ssor_split(diag, *st.ssor, rhs, x, st.prm.ppe_rtol, st.prm.ppe_maxiter, st.prm.ssor_omega)
         else:
             # the matrix without its explicit zeros (same terms in the same order: the same bits)
             if st.cvals is None or st.cvals.shape[0] < vals.shape[0]:

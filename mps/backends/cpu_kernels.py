@@ -130,7 +130,11 @@ def neighbour_list(pos, cutoff):
 def sized_neighbour_list(pos, cutoff, cutoff2, cap):
     """All pairs closer than ``cutoff`` (cell-linked list, O(N)) as CSR (ptr int64, idx int32), each row
     in the cells' order (the order every stage sums in), and the same for the pairs closer than
-    ``cutoff2`` <= cutoff (the short list of :func:`short_list`, the same rows filtered in order).  One
+    ``cutoff2`` <= cutoff (the short list: the same rows filtered in order; none when cutoff2 <= 0).
+    The short list with cutoff2 = re_n + skin holds, until the next rebuild, every pair within re_n
+    (the rebuild rule: no particle moves more than skin / 2), so a stage that sums over re_n only adds
+    the same nonzero terms in the same order over it as over the full list (the pairs left out give
+    exact zeros): the same bits (issue 12).  One
     sweep when every row fits in ``cap`` slots (the caller passes the last list's longest row plus a
     margin; the sweep is repeated with the longest row found when one does not fit): the same lists
     as a count-then-fill pair of sweeps.  Returns (ptr, idx, sptr, sidx, longest row)."""
@@ -143,7 +147,7 @@ def sized_neighbour_list(pos, cutoff, cutoff2, cap):
     cap = int(cap) if cap > 0 else 64
     while True:
         tmp = np.empty(n * cap, np.int32)
-        tmp2 = np.empty(n * cap, np.int32)
+        tmp2 = np.empty(n * cap if cutoff2 > 0.0 else 0, np.int32)  # the kernel writes it only for r < cutoff2
         _neighbour_pass(pos, spos, h, float(cutoff2), lo, h, ncell, start, order, cap, tmp, counts, tmp2, counts2)
         longest = int(counts.max()) if n else 0
         if longest <= cap:
@@ -154,37 +158,10 @@ def sized_neighbour_list(pos, cutoff, cutoff2, cap):
         ptr = np.zeros(n + 1, np.int64)
         np.cumsum(cnt, out=ptr[1:])
         idx = np.empty(ptr[-1], np.int32)
-        _gather_rows(t, cap, ptr, idx)
+        if ptr[-1]:
+            _gather_rows(t, cap, ptr, idx)
         out += [ptr, idx]
     return out[0], out[1], out[2], out[3], longest
-
-
-@njit(cache=True)
-def short_list(pos, ptr, idx, cutoff):
-    """The pairs of the CSR list (ptr, idx) closer than ``cutoff``, in the same order within each row:
-    the list of the stages that sum over the number-density radius re_n only (issue 12).  The backend
-    gets it from the same sweep as the full list (:func:`sized_neighbour_list`); this separate filter
-    is the definition that sweep is tested against (tests/mps/test_neighbours.py).  With
-    cutoff = re_n + skin it holds, until the next rebuild, every pair within re_n (the rebuild rule:
-    no particle moves more than skin / 2), so each such stage adds the same nonzero terms in the same
-    order as over the full list (the pairs left out contribute exact zeros): the same bits."""
-    n = ptr.shape[0] - 1
-    c2 = cutoff * cutoff
-    sptr = np.empty(n + 1, np.int64)
-    sidx = np.empty(idx.shape[0], idx.dtype)
-    m = 0
-    sptr[0] = 0
-    for i in range(n):
-        for k in range(ptr[i], ptr[i + 1]):
-            j = idx[k]
-            dx = pos[j, 0] - pos[i, 0]
-            dy = pos[j, 1] - pos[i, 1]
-            dz = pos[j, 2] - pos[i, 2]
-            if dx * dx + dy * dy + dz * dz < c2:
-                sidx[m] = j
-                m += 1
-        sptr[i + 1] = m
-    return sptr, sidx[:m].copy()
 
 
 @njit(parallel=True, cache=True)
@@ -614,7 +591,8 @@ def pcg_ssor(diag, vals, ptr, idx, b, x, rtol, maxiter, omega):
     its start value, says the rule may hold, and every fourth iteration otherwise.
 
     The sweeps are sequential (row i needs rows j < i): one thread, the same bits on any core count.
-    Identity rows (Dirichlet, dummies) are decoupled and stay at their values."""
+    Identity rows (Dirichlet, dummies) are decoupled and stay at their values.  This form allocates the
+    triangles each call; the time step uses :func:`pcg_ssor_split` on kept buffers."""
     n = b.shape[0]
     nnz = ptr[n]
     lptr = np.empty(n + 1, np.int64)
@@ -624,6 +602,14 @@ def pcg_ssor(diag, vals, ptr, idx, b, x, rtol, maxiter, omega):
     lval = np.empty(nnz)
     uval = np.empty(nnz)
     split_triangles(vals, ptr, idx, lptr, lidx, lval, uptr, uidx, uval)
+    return pcg_ssor_split(diag, lptr, lidx, lval, uptr, uidx, uval, b, x, rtol, maxiter, omega)
+
+
+@njit(cache=True)
+def pcg_ssor_split(diag, lptr, lidx, lval, uptr, uidx, uval, b, x, rtol, maxiter, omega):
+    """:func:`pcg_ssor` on the matrix already split by :func:`split_triangles` (the CPU backend keeps
+    the triangles' buffers between steps).  Returns (iters, rel. residual)."""
+    n = b.shape[0]
     dh = np.empty(n)
     s = np.empty(n)
     kk = np.empty(n)

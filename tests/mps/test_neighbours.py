@@ -58,17 +58,22 @@ def test_one_sweep_list_has_the_cell_order_whatever_the_room(cap):
     ref = _two_sweep_reference(pos, 0.03)
     assert [idx[ptr[i]:ptr[i + 1]].tolist() for i in range(400)] == ref
     assert longest == max(len(r) for r in ref) and idx.dtype == np.int32
-    short = K.short_list(pos, ptr, idx, 0.02)  # the short list of the same sweep = the long one filtered
-    assert np.array_equal(short[0], sptr) and np.array_equal(short[1], sidx)
+    short = _filtered(pos, ptr, idx, 0.02)  # the short list of the same sweep = the long one filtered
+    assert [sidx[sptr[i]:sptr[i + 1]].tolist() for i in range(400)] == short
+
+
+
+def _filtered(pos, ptr, idx, cutoff):
+    """Each row of the list (ptr, idx) with its pairs closer than ``cutoff``, in the row's order."""
+    return [[j for j in idx[ptr[i]:ptr[i + 1]].tolist() if np.sum((pos[j] - pos[i]) ** 2) < cutoff ** 2]
+            for i in range(len(ptr) - 1)]
 
 
 def test_short_list_keeps_the_pairs_within_its_radius_in_order():
     rng = np.random.default_rng(8)
     pos = np.zeros((300, 3))
     pos[:, :] = rng.uniform(0.0, 0.15, size=(300, 3))
-    ptr, idx = K.neighbour_list(pos, 0.04)
-    sptr, sidx = K.short_list(pos, ptr, idx, 0.025)
-    for i in range(300):
-        row = idx[ptr[i]:ptr[i + 1]]
-        keep = [j for j in row if np.sum((pos[j] - pos[i]) ** 2) < 0.025 ** 2]
-        assert sidx[sptr[i]:sptr[i + 1]].tolist() == keep
+    ptr, idx, sptr, sidx, _ = K.sized_neighbour_list(pos, 0.04, 0.025, 0)
+    ptr0, idx0 = K.neighbour_list(pos, 0.04)  # the list alone (no short list built) is the same list
+    assert np.array_equal(ptr0, ptr) and np.array_equal(idx0, idx)
+    assert [sidx[sptr[i]:sptr[i + 1]].tolist() for i in range(300)] == _filtered(pos, ptr, idx, 0.025)
