@@ -53,9 +53,10 @@ class MPS:
     dummy_pressure: str = "hydrostatic"  # "hydrostatic" | "parent" | "zero": pressure given to dummies
     ppe_rtol: float = 1.0e-8  # -, relative residual of the PPE solve
     ppe_maxiter: int = 5000  # -, iteration limit of the PPE solve
-    ppe_solver: str = "auto"  # "auto": the backend's choice (CPU: "pcg_ssor" 2D, "pcg_jacobi" 3D; CUDA "pcg_jacobi") | "pcg_jacobi": Jacobi-
+    ppe_solver: str = "auto"  # "auto": the backend's choice (CPU: "pcg_ssor" 2D, "pcg_sym" 3D; CUDA "pcg_jacobi") | "pcg_jacobi": Jacobi-
     #                           preconditioned CG | "amg": CG preconditioned by smoothed-aggregation AMG (PyAMG; CPU only)
     #                           | "pcg_ssor": CG preconditioned by SSOR, Eisenstat's form (serial; CPU only)
+    #                           | "pcg_sym": Jacobi-PCG on the matrix's upper triangle (serial; CPU only)
     ssor_omega: float = 1.5  # -, "pcg_ssor": relaxation factor of the SSOR preconditioner, 0 < omega < 2
     amg_reuse: int = 5  # steps, "amg": the hierarchy is rebuilt every amg_reuse solves (1 = every step; make bench-ppe)
     collision: bool = True  # particle collision model (Lee et al. 2011); off = the paper's scheme alone
@@ -112,7 +113,7 @@ CHOICES = {
     ("mps", "dummy_pressure"): ("hydrostatic", "parent", "zero"),
     ("mps", "dtype"): ("float64", "float32"),
     ("mps", "dt_mode"): ("fixed", "adaptive"),
-    ("mps", "ppe_solver"): ("auto", "pcg_jacobi", "amg", "pcg_ssor"),
+    ("mps", "ppe_solver"): ("auto", "pcg_jacobi", "amg", "pcg_ssor", "pcg_sym"),
     ("mps", "gradient"): ("symmetric", "difference", "corrected", "corrected_stab", "corrected_pair"),
     ("mps", "shift"): ("none", "fickian", "ops"),
     ("mps", "wall_slip"): ("no_slip", "free_slip"),

@@ -61,14 +61,14 @@ class StepParams:
     lap_full: float = 0.0  # lap_scale x n0 at the Laplacian's radius: the full lattice's weight sum [1/m^2]
     viscous_central: int = 0  # mps.viscous: 1 = the pairwise-central viscous form
     visc_scale: float = 0.0  # its lattice constant 2 / sum_j W x^2 z^2 / r^2 (LatticeConstants.central_scale) [1/m^2]
-    ppe_solver: int = 0  # mps.ppe_solver: PPE_SOLVERS (0 = Jacobi-PCG, 1 = AMG-preconditioned CG, 2 = SSOR-PCG; 1-2 CPU only)
+    ppe_solver: int = 0  # mps.ppe_solver: PPE_SOLVERS (0 = Jacobi-PCG, 1 = AMG-preconditioned CG, 2 = SSOR-PCG, 3 = Jacobi-PCG on symmetric storage; 1-3 CPU only)
     ssor_omega: float = 1.5  # mps.ssor_omega: relaxation factor of the SSOR preconditioner (0 < omega < 2)
     amg_reuse: int = 5  # mps.amg_reuse: solves between AMG set-ups
     wall_pressure_fluid: int = 0  # mps.wall_pressure: 1 = force and probes read the wall pressure from the fluid side
 
 
 #: mps.ppe_solver -> StepParams.ppe_solver
-PPE_SOLVERS = {"pcg_jacobi": 0, "amg": 1, "pcg_ssor": 2, "auto": -1}
+PPE_SOLVERS = {"pcg_jacobi": 0, "amg": 1, "pcg_ssor": 2, "pcg_sym": 3, "auto": -1}
 
 
 @dataclass

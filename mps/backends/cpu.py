@@ -53,6 +53,7 @@ class CPUState:
         self.amg_age = 0  # solves since that set-up
         self.cvals = self.cidx = self.cptr = None  # the PPE matrix without explicit zeros (solve_ppe)
         self.ssor = None  # mps.ppe_solver = "pcg_ssor": (lptr, lidx, lval, uptr, uidx, uval) buffers (solve_ppe)
+        self.sym = None  # mps.ppe_solver = "pcg_sym": (uptr, uidx, uval) buffers of the upper triangle (solve_ppe)
         lo, hi = self.pos.min(axis=0), self.pos.max(axis=0)
         self.box = (lo, hi, float(np.max(hi - lo)))  # initial extent: particles far outside = diverged
 
@@ -109,13 +110,17 @@ class CPUBackend(Backend):
     name = "cpu"
 
     def resolve_params(self, prm: StepParams) -> StepParams:
-        """mps.ppe_solver = "auto": SSOR-PCG in 2D, Jacobi-PCG in 3D (issue 12, BENCHMARKS.md "SSOR-
-        preconditioned CG", both on 2 threads: in 2D SSOR takes 2.5-3x fewer iterations at about the cost
-        of a Jacobi iteration, 0.77x the wall time on the cylinder and 0.54x on the 0.6 m deep tank; in 3D
-        its serial sweeps lose to the parallel Jacobi-PCG, 1.22x).  The choice depends on the case only,
-        never on the thread count, so a run gives the same bits on any core count."""
+        """mps.ppe_solver = "auto": SSOR-PCG in 2D, Jacobi-PCG on symmetric storage in 3D (issue 12,
+        BENCHMARKS.md "SSOR-preconditioned CG" and "session 9", on 2 threads: in 2D SSOR takes 2.5-3x
+        fewer iterations at about the cost of a Jacobi iteration, 0.77x the wall time on the cylinder and
+        0.54x on the 0.6 m deep tank; in 3D, with 4x denser rows, its serial sweeps lose to Jacobi-PCG, and
+        the serial Jacobi-PCG that reads the matrix's upper triangle once per product beats the parallel
+        full-row one, whose second thread gains nothing on a product bound by memory latency).  The choice
+        depends on the case only, never on the thread count, so a run gives the same bits on any core
+        count.  (Where a parallel product does scale, on more cores, mps.ppe_solver = "pcg_jacobi" may be
+        the faster: make bench BENCH_ARGS="--compare mps.ppe_solver=pcg_jacobi,pcg_sym --cases cyl3d".)"""
         if prm.ppe_solver == PPE_SOLVERS["auto"]:
-            name = "pcg_ssor" if prm.dim == 2 else "pcg_jacobi"
+            name = "pcg_ssor" if prm.dim == 2 else "pcg_sym"
             return dataclasses.replace(prm, ppe_solver=PPE_SOLVERS[name])
         return prm
 
@@ -202,6 +207,11 @@ class CPUBackend(Backend):
                            np.empty(n + 1, np.int64), np.empty(nnz, st.idx.dtype), np.empty(nnz))
             K.split_triangles(vals, st.ptr, st.idx, *st.ssor)
             it, res = K.pcg_ssor_split(diag, *st.ssor, rhs, x, st.prm.ppe_rtol, st.prm.ppe_maxiter, st.prm.ssor_omega)
+        elif st.prm.ppe_solver == PPE_SOLVERS["pcg_sym"]:
+            if st.sym is None or st.sym[1].shape[0] < vals.shape[0]:  # the triangle's buffers, grown with the list
+                st.sym = (np.empty(x.shape[0] + 1, np.int64), np.empty(vals.shape[0], st.idx.dtype), np.empty(vals.shape[0]))
+            K.upper_triangle(vals, st.ptr, st.idx, *st.sym)
+            it, res = K.pcg_sym(diag, *st.sym, rhs, x, st.prm.ppe_rtol, st.prm.ppe_maxiter)
         else:
             # the matrix without its explicit zeros (same terms in the same order: the same bits)
             if st.cvals is None or st.cvals.shape[0] < vals.shape[0]:

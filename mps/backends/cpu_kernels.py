@@ -689,6 +689,104 @@ def pcg_ssor_split(diag, lptr, lidx, lval, uptr, uidx, uval, b, x, rtol, maxiter
     return it, res
 
 
+# ----------------------------------------------------------------------------- Jacobi-PCG, symmetric storage
+@njit(cache=True)
+def upper_triangle(vals, ptr, idx, uptr, uidx, uval):
+    """The strictly upper triangle (j > i) of the PPE matrix's off-diagonal part, explicit zeros
+    dropped, in CSR form (rows in the particle order, the neighbour order kept within a row).  The
+    matrix is symmetric (the Laplacian's weight w(r_ij) in rows i and j), so this is all of it."""
+    n = ptr.shape[0] - 1
+    m = 0
+    uptr[0] = 0
+    for i in range(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            v = vals[k]
+            if v != 0.0 and idx[k] > i:
+                uidx[m] = idx[k]
+                uval[m] = v
+                m += 1
+        uptr[i + 1] = m
+    return m
+
+
+@njit(cache=True)
+def pcg_sym(diag, uptr, uidx, uval, b, x, rtol, maxiter):
+    """Jacobi-preconditioned CG (the algorithm and stopping rule of :func:`pcg`: the recursive residual,
+    |r| <= rtol |b|) on the matrix stored as its upper triangle (:func:`upper_triangle`), serially.
+    The product reads each off-diagonal entry once for both of its rows: row i gathers a_ij p_j and
+    scatters a_ij p_i to row j > i, whose sum is complete when the sweep reaches it (so q.p is summed
+    in the same pass).  Half the matrix traffic of the full-row product; on the 2-core machine the
+    product is bound by memory latency, which a second thread does not hide, and this serial form is
+    1.6x faster than :func:`pcg` in 3D (BENCHMARKS.md, issue 12, session 9).  Serial: the same bits on
+    any core count.  Returns (iters, rel. residual)."""
+    n = b.shape[0]
+    r = np.empty(n)
+    z = np.empty(n)
+    p = np.empty(n)
+    q = np.zeros(n)  # the scatter's accumulator: zero at the start of every product
+    bn = 0.0
+    for i in range(n):
+        bn += b[i] * b[i]
+    bnorm = math.sqrt(bn)
+    if bnorm == 0.0:
+        for i in range(n):
+            x[i] = 0.0
+        return 0, 0.0
+    for i in range(n):  # q = A x
+        xi = x[i]
+        s = q[i] + diag[i] * xi
+        for k in range(uptr[i], uptr[i + 1]):
+            j = uidx[k]
+            a = uval[k]
+            s += a * x[j]
+            q[j] += a * xi
+        q[i] = s
+    rz = 0.0
+    rr = 0.0
+    for i in range(n):
+        ri = b[i] - q[i]
+        r[i] = ri
+        zi = ri / diag[i]
+        z[i] = zi
+        p[i] = zi
+        rz += ri * zi
+        rr += ri * ri
+        q[i] = 0.0
+    res = math.sqrt(rr) / bnorm
+    it = 0
+    while res > rtol and it < maxiter:  # (a NaN residual stops at once, as in pcg)
+        pq = 0.0
+        for i in range(n):  # q = A p, and p.q
+            pi = p[i]
+            s = q[i] + diag[i] * pi
+            for k in range(uptr[i], uptr[i + 1]):
+                j = uidx[k]
+                a = uval[k]
+                s += a * p[j]
+                q[j] += a * pi
+            q[i] = s
+            pq += pi * s
+        alpha = rz / pq
+        rz_new = 0.0
+        rr = 0.0
+        for i in range(n):
+            x[i] += alpha * p[i]
+            ri = r[i] - alpha * q[i]
+            r[i] = ri
+            zi = ri / diag[i]
+            z[i] = zi
+            rz_new += ri * zi
+            rr += ri * ri
+            q[i] = 0.0
+        beta = rz_new / rz
+        rz = rz_new
+        for i in range(n):
+            p[i] = z[i] + beta * p[i]
+        res = math.sqrt(rr) / bnorm
+        it += 1
+    return it, res
+
+
 # ----------------------------------------------------------------------------- tank-force sums
 @njit(cache=True)
 def force_sums(fwall, fvisc, dv_coll, fluid, pr, area, normal, fp, fv, fc, fw):

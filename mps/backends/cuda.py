@@ -246,7 +246,7 @@ class CUDABackend(Backend):
     def check_params(self, prm: StepParams) -> None:
         if self.resolve_params(prm).ppe_solver != PPE_SOLVERS["pcg_jacobi"]:
             name = {v: k for k, v in PPE_SOLVERS.items()}[prm.ppe_solver]
-            raise BackendError(f"mps.ppe_solver = '{name}' is a CPU solver (AMG: PyAMG; SSOR: sequential sweeps); "
+            raise BackendError(f"mps.ppe_solver = '{name}' is a CPU solver (AMG: PyAMG; SSOR: sequential sweeps; pcg_sym: a serial scatter); "
                                "the cuda backend runs its own Jacobi-PCG: use mps.ppe_solver = 'pcg_jacobi' or --backend cpu")
 
     def create(self, host: HostParticles, prm: StepParams) -> CUDAState:

@@ -81,7 +81,7 @@ def test_bad_solver_options_name_the_key():
         resolve_config("cylinder_sway_2d", [{"mps": {"ppe_solver": "amg", "amg_reuse": 0}}])
 
 
-@pytest.mark.parametrize("solver", ["amg", "pcg_ssor"])
+@pytest.mark.parametrize("solver", ["amg", "pcg_ssor", "pcg_sym"])
 def test_cuda_backend_refuses_the_cpu_solvers_with_one_line(tmp_path, solver):
     out = tmp_path / "run"
     p = subprocess.run([sys.executable, "-m", "mps", "run", "cylinder_sway_2d", "--dx", "0.03", "--t-end", "0.01",

@@ -261,3 +261,14 @@ def test_ssor_sigterm_then_resume_reproduces_the_uninterrupted_run(tmp_path):
     p = mps("run", *SSOR, "--out", str(a_dir), "--quiet")
     assert p.returncode == 0, p.stderr
     _interrupt_resume_matches(tmp_path / "B", SSOR, a_dir)
+
+
+# -- mps.ppe_solver = "pcg_sym" (issue 12, session 9): no solver state either
+SYM = [*ARGS, "--set", 'mps.ppe_solver="pcg_sym"']
+
+
+def test_sym_sigterm_then_resume_reproduces_the_uninterrupted_run(tmp_path):
+    a_dir = tmp_path / "A"
+    p = mps("run", *SYM, "--out", str(a_dir), "--quiet")
+    assert p.returncode == 0, p.stderr
+    _interrupt_resume_matches(tmp_path / "B", SYM, a_dir)
