@@ -11,6 +11,8 @@ the CPU backend and solved by each candidate, in one process on the same machine
   threads spin against numba's and the set-up took 2.1 s instead of 0.13 s under load);
 * ``splu``: a sparse direct solve (SuperLU, 2D sizes), the factorisation shown apart;
 * ``ssor-pcg``: what ``mps.ppe_solver = "pcg_ssor"`` runs (``cpu_kernels.pcg_ssor``, Eisenstat's form);
+* ``jacobi-pcg, upper triangle``: what ``mps.ppe_solver = "pcg_sym"`` runs (``cpu_kernels.pcg_sym``), the
+  triangle's extraction shown as its set-up;
 * ``ilu-cg``: CG with an incomplete-LU preconditioner (scipy ``spilu``, drop tolerance 1e-4);
 * ``amg (mps, fresh)``: what ``mps.ppe_solver = "amg"`` runs (``cpu_kernels.pcg_preconditioned`` with
   the CPU backend's V-cycle), the hierarchy set up on each system;
@@ -18,7 +20,7 @@ the CPU backend and solved by each candidate, in one process on the same machine
   of them (the first solve is left out of the mean: ages 1 .. steps - 1).
 
 Then (``--loop N``, default 20) the time loop itself: from the state at t0, N steps with each
-``mps.ppe_solver`` variant (``pcg_jacobi``, ``amg`` with ``mps.amg_reuse`` = 1, 5, 10, 20, ``pcg_ssor``): ms per
+``mps.ppe_solver`` variant (``pcg_jacobi``, ``amg`` with ``mps.amg_reuse`` = 1, 5, 10, 20, ``pcg_ssor``, ``pcg_sym``): ms per
 step and per solve (set-ups included), iterations, the solver's residual and the largest
 difference of Fx from the Jacobi-PCG steps relative to the largest |Fx| (the load's sensitivity
 to the solver).
@@ -157,7 +159,7 @@ def loop_variants(sim, steps: int, variants) -> list[dict]:
 LOOP_VARIANTS = [("pcg_jacobi", "pcg_jacobi", 1, None), ("pcg_jacobi, ppe_rtol 1e-10", "pcg_jacobi", 1, 1e-10),
                  ("amg, amg_reuse 1", "amg", 1, None), ("amg, amg_reuse 5", "amg", 5, None),
                  ("amg, amg_reuse 10", "amg", 10, None), ("amg, amg_reuse 20", "amg", 20, None),
-                 ("pcg_ssor", "pcg_ssor", 1, None)]
+                 ("pcg_ssor", "pcg_ssor", 1, None), ("pcg_sym", "pcg_sym", 1, None)]
 #: mps.ssor_omega of the captured-system rows (the config's default)
 SSOR_OMEGA = 1.5
 
@@ -193,6 +195,15 @@ def solve_all(system, rtol: float, reused=None) -> list[dict]:
     t = time.perf_counter()
     it, _ = K.pcg_ssor(diag, vals, ptr, idx, b, x, rtol, 100000, SSOR_OMEGA)
     row(f"ssor-pcg (omega {SSOR_OMEGA})", x, it, time.perf_counter() - t)
+    n = diag.shape[0]
+    u = (np.empty(n + 1, np.int64), np.empty(vals.shape[0], idx.dtype), np.empty(vals.shape[0]))
+    t = time.perf_counter()
+    K.upper_triangle(vals, ptr, idx, *u)
+    t_setup = time.perf_counter() - t
+    x = x0.copy()
+    t = time.perf_counter()
+    it, _ = K.pcg_sym(diag, *u, b, x, rtol, 100000)
+    row("jacobi-pcg, upper triangle (pcg_sym)", x, it, time.perf_counter() - t, t_setup)
     try:
         import pyamg
 
@@ -245,6 +256,10 @@ def main(argv=None):
     rtol = sim.cfg.mps.ppe_rtol
     K.pcg(*systems[0][:5], systems[0][5].copy(), rtol, 10)  # compile before timing
     K.pcg_ssor(*systems[0][:5], systems[0][5].copy(), rtol, 10, SSOR_OMEGA)
+    n0 = systems[0][0].shape[0]
+    u0 = (np.empty(n0 + 1, np.int64), np.empty(systems[0][1].shape[0], systems[0][3].dtype), np.empty(systems[0][1].shape[0]))
+    K.upper_triangle(systems[0][1], systems[0][2], systems[0][3], *u0)
+    K.pcg_sym(systems[0][0], *u0, systems[0][4], systems[0][5].copy(), rtol, 10)
     reused = _Setup()
     CPUBackend._amg_setup(reused, *systems[0][:4])
     per = {}

@@ -55,7 +55,7 @@ class MPS:
     ppe_maxiter: int = 5000  # -, iteration limit of the PPE solve
     ppe_solver: str = "auto"  # "auto": the backend's choice (CPU: "pcg_ssor" 2D, "pcg_sym" 3D; CUDA "pcg_jacobi") | "pcg_jacobi": Jacobi-
     #                           preconditioned CG | "amg": CG preconditioned by smoothed-aggregation AMG (PyAMG; CPU only)
-    #                           | "pcg_ssor": CG preconditioned by SSOR, Eisenstat's form (serial; CPU only)
+    #                           | "pcg_ssor": CG preconditioned by SSOR, Eisenstat's form (serial, sweeping the particles along x; CPU only)
     #                           | "pcg_sym": Jacobi-PCG on the matrix's upper triangle (serial; CPU only)
     ssor_omega: float = 1.5  # -, "pcg_ssor": relaxation factor of the SSOR preconditioner, 0 < omega < 2
     amg_reuse: int = 5  # steps, "amg": the hierarchy is rebuilt every amg_reuse solves (1 = every step; make bench-ppe)

@@ -53,6 +53,7 @@ class CPUState:
         self.amg_age = 0  # solves since that set-up
         self.cvals = self.cidx = self.cptr = None  # the PPE matrix without explicit zeros (solve_ppe)
         self.ssor = None  # mps.ppe_solver = "pcg_ssor": (lptr, lidx, lval, uptr, uidx, uval) buffers (solve_ppe)
+        self.ssor_order = None  # "pcg_ssor": (order, rank) of the sweeps: the particles along x at the last list build
         self.sym = None  # mps.ppe_solver = "pcg_sym": (uptr, uidx, uval) buffers of the upper triangle (solve_ppe)
         lo, hi = self.pos.min(axis=0), self.pos.max(axis=0)
         self.box = (lo, hi, float(np.max(hi - lo)))  # initial extent: particles far outside = diverged
@@ -160,6 +161,7 @@ class CPUBackend(Backend):
         st.ptr, st.idx, st.sptr, st.sidx, st.longest_row = K.sized_neighbour_list(
             st.pos, st.prm.cutoff, st.prm.re_n + st.prm.skin, (st.longest_row * 5) // 4 + 8)
         st.vals = np.zeros(st.idx.shape[0], self.dtype)
+        st.ssor_order = None  # the SSOR sweeps' order, made from pos_at_list when first needed (solve_ppe)
         st.pos_at_list[:] = st.pos
         st.n_builds += 1
         return True
@@ -205,8 +207,20 @@ class CPUBackend(Backend):
             if st.ssor is None or st.ssor[1].shape[0] < nnz:  # the triangles' buffers, grown with the list
                 st.ssor = (np.empty(n + 1, np.int64), np.empty(nnz, st.idx.dtype), np.empty(nnz),
                            np.empty(n + 1, np.int64), np.empty(nnz, st.idx.dtype), np.empty(nnz))
-            K.split_triangles(vals, st.ptr, st.idx, *st.ssor)
-            it, res = K.pcg_ssor_split(diag, *st.ssor, rhs, x, st.prm.ppe_rtol, st.prm.ppe_maxiter, st.prm.ssor_omega)
+            # the sweeps in the particles' order along x (kept from the last list build), not their index
+            # order, which the flow scrambles: 22 against 34 iterations on the 2D cylinder at t = 5 s,
+            # 69 against 88 on the deep tank (BENCHMARKS.md, issue 12, session 9)
+            if st.ssor_order is None:  # a function of the list's positions: a resumed run gets the same order
+                o = np.argsort(st.pos_at_list[:, 0], kind="stable")
+                rk = np.empty_like(o)
+                rk[o] = np.arange(o.shape[0])
+                st.ssor_order = (o, rk)
+            o, rk = st.ssor_order
+            K.split_triangles_ordered(vals, st.ptr, st.idx, o, rk, *st.ssor)
+            xo = x[o]
+            it, res = K.pcg_ssor_split(diag[o], *st.ssor, rhs[o], xo, st.prm.ppe_rtol, st.prm.ppe_maxiter,
+                                       st.prm.ssor_omega)
+            x[o] = xo
         elif st.prm.ppe_solver == PPE_SOLVERS["pcg_sym"]:
             if st.sym is None or st.sym[1].shape[0] < vals.shape[0]:  # the triangle's buffers, grown with the list
                 st.sym = (np.empty(x.shape[0] + 1, np.int64), np.empty(vals.shape[0], st.idx.dtype), np.empty(vals.shape[0]))

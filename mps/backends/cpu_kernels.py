@@ -560,6 +560,36 @@ def split_triangles(vals, ptr, idx, lptr, lidx, lval, uptr, uidx, uval):
 
 
 @njit(cache=True)
+def split_triangles_ordered(vals, ptr, idx, order, rank, lptr, lidx, lval, uptr, uidx, uval):
+    """:func:`split_triangles` of the matrix renumbered to the order ``order`` (row r of the result is
+    particle order[r]; rank is its inverse, rank[order[r]] = r): the strictly lower (rank_j < r) and
+    upper (rank_j > r) triangles of P A P^T, explicit zeros dropped, the neighbour order kept within a
+    row.  The SSOR sweeps run in this order (CPUBackend.solve_ppe: the particles sorted along x)."""
+    n = ptr.shape[0] - 1
+    ml = 0
+    mu = 0
+    lptr[0] = 0
+    uptr[0] = 0
+    for r in range(n):
+        i = order[r]
+        for k in range(ptr[i], ptr[i + 1]):
+            v = vals[k]
+            if v == 0.0:
+                continue
+            rj = rank[idx[k]]
+            if rj < r:
+                lidx[ml] = rj
+                lval[ml] = v
+                ml += 1
+            else:
+                uidx[mu] = rj
+                uval[mu] = v
+                mu += 1
+        lptr[r + 1] = ml
+        uptr[r + 1] = mu
+
+
+@njit(cache=True)
 def _lower_residual_norm2(dh, s, lptr, lidx, lval, rh, tmp):
     """|r|^2 of the true residual r = (Dh + L) S^-1 rh, from the preconditioned one rh."""
     n = rh.shape[0]

@@ -49,6 +49,53 @@ def test_split_triangles_is_the_off_diagonal_part():
     assert lp[-1] + up[-1] == np.count_nonzero(vals)
 
 
+def test_split_triangles_ordered_is_the_renumbered_matrix():
+    """Row r of the ordered split is particle order[r], with its neighbours renumbered by rank."""
+    rng = np.random.default_rng(5)
+    n = 30
+    ptr = np.arange(0, 5 * n + 1, 5, dtype=np.int64)
+    idx = np.array([rng.choice(np.delete(np.arange(n), i), 5, replace=False) for i in range(n)]).ravel().astype(np.int32)
+    vals = rng.normal(size=5 * n)
+    vals[::7] = 0.0
+    order = rng.permutation(n)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(n)
+    lp, up = np.empty(n + 1, np.int64), np.empty(n + 1, np.int64)
+    li, ui = np.empty(5 * n, np.int32), np.empty(5 * n, np.int32)
+    lv, uv = np.empty(5 * n), np.empty(5 * n)
+    K.split_triangles_ordered(vals, ptr, idx, order, rank, lp, li, lv, up, ui, uv)
+    full = np.zeros((n, n))
+    for i in range(n):
+        for k in range(ptr[i], ptr[i + 1]):
+            full[i, idx[k]] += vals[k]
+    renumbered = full[order][:, order]  # P A P^T
+    low = sp.csr_matrix((lv[:lp[-1]], li[:lp[-1]], lp), shape=(n, n)).toarray()
+    upp = sp.csr_matrix((uv[:up[-1]], ui[:up[-1]], up), shape=(n, n)).toarray()
+    assert np.array_equal(low, np.tril(renumbered, -1)) and np.array_equal(upp, np.triu(renumbered, 1))
+    assert lp[-1] + up[-1] == np.count_nonzero(vals)
+
+
+def test_ordered_ssor_solves_the_original_system(systems):
+    """The backend's use: the system renumbered along x, solved, and the solution put back in particle order."""
+    diag, vals, ptr, idx, b, x0 = systems["2d"]
+    A = to_csr(diag, vals, ptr, idx)
+    order = np.argsort(np.random.default_rng(1).random(diag.shape[0]), kind="stable")  # any order will do
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.shape[0])
+    n, nnz = diag.shape[0], vals.shape[0]
+    bufs = (np.empty(n + 1, np.int64), np.empty(nnz, idx.dtype), np.empty(nnz), np.empty(n + 1, np.int64),
+            np.empty(nnz, idx.dtype), np.empty(nnz))
+    K.split_triangles_ordered(vals, ptr, idx, order, rank, *bufs)
+    xo = x0[order]
+    it, res = K.pcg_ssor_split(diag[order], *bufs, b[order], xo, 1e-8, 500, 1.5)
+    x = np.empty_like(x0)
+    x[order] = xo
+    assert it > 0 and res <= 1e-8
+    assert np.linalg.norm(b - A @ x) / np.linalg.norm(b) == pytest.approx(res, rel=1e-3, abs=1e-14)
+    x_ref = sp.linalg.spsolve(A.tocsc(), b)
+    assert np.max(np.abs(x - x_ref)) <= 1e-6 * np.max(np.abs(x_ref))
+
+
 @pytest.mark.parametrize("dim", ["2d", "3d"])
 @pytest.mark.parametrize("omega", [1.0, 1.5, 1.9])
 def test_ssor_cg_reaches_the_tolerance_of_the_true_residual(systems, dim, omega):
