@@ -535,28 +535,9 @@ def pcg_preconditioned(diag, vals, ptr, idx, b, x, rtol, maxiter, precond):
 def split_triangles(vals, ptr, idx, lptr, lidx, lval, uptr, uidx, uval):
     """The off-diagonal part of the PPE matrix as its strictly lower (j < i) and strictly upper
     (j > i) triangles, explicit zeros dropped, each in CSR form (rows in the particle order, the
-    neighbour order kept within a row)."""
-    n = ptr.shape[0] - 1
-    ml = 0
-    mu = 0
-    lptr[0] = 0
-    uptr[0] = 0
-    for i in range(n):
-        for k in range(ptr[i], ptr[i + 1]):
-            v = vals[k]
-            if v == 0.0:
-                continue
-            j = idx[k]
-            if j < i:
-                lidx[ml] = j
-                lval[ml] = v
-                ml += 1
-            else:
-                uidx[mu] = j
-                uval[mu] = v
-                mu += 1
-        lptr[i + 1] = ml
-        uptr[i + 1] = mu
+    neighbour order kept within a row): :func:`split_triangles_ordered` in the identity order."""
+    ident = np.arange(ptr.shape[0] - 1)
+    split_triangles_ordered(vals, ptr, idx, ident, ident, lptr, lidx, lval, uptr, uidx, uval)
 
 
 @njit(cache=True)
@@ -740,6 +721,24 @@ def upper_triangle(vals, ptr, idx, uptr, uidx, uval):
 
 
 @njit(cache=True)
+def _sym_product(diag, uptr, uidx, uval, v, q):
+    """q = A v from the upper triangle (q must be zero on entry): row i gathers a_ij v_j and scatters a_ij v_i
+    to row j > i, whose sum is complete when the sweep reaches it.  Returns v.q, summed in the same pass."""
+    vq = 0.0
+    for i in range(v.shape[0]):
+        vi = v[i]
+        s = q[i] + diag[i] * vi
+        for k in range(uptr[i], uptr[i + 1]):
+            j = uidx[k]
+            a = uval[k]
+            s += a * v[j]
+            q[j] += a * vi
+        q[i] = s
+        vq += vi * s
+    return vq
+
+
+@njit(cache=True)
 def pcg_sym(diag, uptr, uidx, uval, b, x, rtol, maxiter):
     """Jacobi-preconditioned CG (the algorithm and stopping rule of :func:`pcg`: the recursive residual,
     |r| <= rtol |b|) on the matrix stored as its upper triangle (:func:`upper_triangle`), serially.
@@ -762,15 +761,7 @@ def pcg_sym(diag, uptr, uidx, uval, b, x, rtol, maxiter):
         for i in range(n):
             x[i] = 0.0
         return 0, 0.0
-    for i in range(n):  # q = A x
-        xi = x[i]
-        s = q[i] + diag[i] * xi
-        for k in range(uptr[i], uptr[i + 1]):
-            j = uidx[k]
-            a = uval[k]
-            s += a * x[j]
-            q[j] += a * xi
-        q[i] = s
+    _sym_product(diag, uptr, uidx, uval, x, q)  # q = A x
     rz = 0.0
     rr = 0.0
     for i in range(n):
@@ -785,17 +776,7 @@ def pcg_sym(diag, uptr, uidx, uval, b, x, rtol, maxiter):
     res = math.sqrt(rr) / bnorm
     it = 0
     while res > rtol and it < maxiter:  # (a NaN residual stops at once, as in pcg)
-        pq = 0.0
-        for i in range(n):  # q = A p, and p.q
-            pi = p[i]
-            s = q[i] + diag[i] * pi
-            for k in range(uptr[i], uptr[i + 1]):
-                j = uidx[k]
-                a = uval[k]
-                s += a * p[j]
-                q[j] += a * pi
-            q[i] = s
-            pq += pi * s
+        pq = _sym_product(diag, uptr, uidx, uval, p, q)  # q = A p, and p.q
         alpha = rz / pq
         rz_new = 0.0
         rr = 0.0

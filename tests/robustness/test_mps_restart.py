@@ -252,23 +252,12 @@ def _interrupt_resume_matches(out, args, straight):
         assert (out / name).read_bytes() == (straight / name).read_bytes(), name
 
 
-# -- mps.ppe_solver = "pcg_ssor" (issue 12): no solver state; the warm start is the checkpoint's pressure
-SSOR = [*ARGS, "--set", 'mps.ppe_solver="pcg_ssor"']
-
-
-def test_ssor_sigterm_then_resume_reproduces_the_uninterrupted_run(tmp_path):
+# -- mps.ppe_solver = "pcg_ssor" (issue 12) and "pcg_sym" (session 9): no solver state; the warm start is the
+# checkpoint's pressure, the SSOR sweeps' order a function of the list's positions
+@pytest.mark.parametrize("solver", ["pcg_ssor", "pcg_sym"])
+def test_stateless_solver_sigterm_then_resume_reproduces_the_uninterrupted_run(tmp_path, solver):
+    args = [*ARGS, "--set", f'mps.ppe_solver="{solver}"']
     a_dir = tmp_path / "A"
-    p = mps("run", *SSOR, "--out", str(a_dir), "--quiet")
+    p = mps("run", *args, "--out", str(a_dir), "--quiet")
     assert p.returncode == 0, p.stderr
-    _interrupt_resume_matches(tmp_path / "B", SSOR, a_dir)
-
-
-# -- mps.ppe_solver = "pcg_sym" (issue 12, session 9): no solver state either
-SYM = [*ARGS, "--set", 'mps.ppe_solver="pcg_sym"']
-
-
-def test_sym_sigterm_then_resume_reproduces_the_uninterrupted_run(tmp_path):
-    a_dir = tmp_path / "A"
-    p = mps("run", *SYM, "--out", str(a_dir), "--quiet")
-    assert p.returncode == 0, p.stderr
-    _interrupt_resume_matches(tmp_path / "B", SYM, a_dir)
+    _interrupt_resume_matches(tmp_path / "B", args, a_dir)
