@@ -45,6 +45,9 @@ GRADIENTS = {"symmetric": 0, "difference": 1, "corrected": 2, "corrected_stab": 
 SHIFTS = {"none": 0, "fickian": 1, "ops": 2}
 #: det(D M_i) below which the corrective matrix falls back to D I (sparse / one-sided neighbourhoods)
 CORRECTION_FALLBACK_DET = 0.3
+#: a pair with r^2 > (SKIP_MARGIN re)^2 is certainly outside the kernel (sqrt(r^2) >= re, so W = 0 exactly)
+#: whatever sqrt's rounding: the loops over the full list skip it without changing a sum (issue 12, session 9)
+SKIP_MARGIN = 1.0 + 1e-9
 
 _FLOATS = ("dt", "rho", "nu", "g", "re_n", "re_lap", "n0", "lap_scale", "d_over_n0", "fmag0",
            "alpha", "beta", "delta", "beta_wall", "gamma", "coll_d2", "restitution",
@@ -131,6 +134,8 @@ def predict(i, pos, vel, ptype, ptr, idx, c, gx, gy, gz, vel_out, fvisc):
     wx = 0.0
     wy = 0.0
     wz = 0.0
+    rs = c.re_lap * SKIP_MARGIN  # pairs beyond it (the list's skin) have W = 0: skipped, the same sums
+    rs2 = rs * rs
     for k in range(ptr[i], ptr[i + 1]):
         j = idx[k]
         if c.free_slip and ptype[j] != FLUID:
@@ -139,6 +144,8 @@ def predict(i, pos, vel, ptype, ptr, idx, c, gx, gy, gz, vel_out, fvisc):
         dy = pos[j, 1] - pos[i, 1]
         dz = pos[j, 2] - pos[i, 2]
         r2 = dx * dx + dy * dy + dz * dz
+        if r2 > rs2:
+            continue
         dux = vel[j, 0] - vel[i, 0]
         duy = vel[j, 1] - vel[i, 1]
         duz = vel[j, 2] - vel[i, 2]
@@ -348,6 +355,8 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, diag, vals, rhs):
     bd = 0.0
     wsum = 0.0
     near_surface = False
+    rs = max(c.re_n, c.re_lap) * SKIP_MARGIN  # beyond it (the list's skin) every weight is 0: skipped, the same sums
+    rs2 = rs * rs
     for k in range(ptr[i], ptr[i + 1]):
         j = idx[k]
         vals[k] = 0.0
@@ -357,6 +366,8 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, diag, vals, rhs):
         dy = pos[j, 1] - pos[i, 1]
         dz = pos[j, 2] - pos[i, 2]
         r2 = dx * dx + dy * dy + dz * dz
+        if r2 > rs2:
+            continue
         r = math.sqrt(r2)
         wn = weight(r, c.re_n)
         if wn > 0.0:
