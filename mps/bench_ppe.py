@@ -164,6 +164,13 @@ LOOP_VARIANTS = [("pcg_jacobi", "pcg_jacobi", 1, None), ("pcg_jacobi, ppe_rtol 1
 SSOR_OMEGA = 1.5
 
 
+def _upper_triangle(vals, ptr, idx):
+    """(uptr, uidx, uval) of ``cpu_kernels.upper_triangle``, in arrays of its own."""
+    u = (np.empty(ptr.shape[0], np.int64), np.empty(vals.shape[0], idx.dtype), np.empty(vals.shape[0]))
+    K.upper_triangle(vals, ptr, idx, *u)
+    return u
+
+
 def solve_all(system, rtol: float, reused=None) -> list[dict]:
     import scipy.sparse.linalg as spla
 
@@ -195,10 +202,8 @@ def solve_all(system, rtol: float, reused=None) -> list[dict]:
     t = time.perf_counter()
     it, _ = K.pcg_ssor(diag, vals, ptr, idx, b, x, rtol, 100000, SSOR_OMEGA)
     row(f"ssor-pcg (omega {SSOR_OMEGA})", x, it, time.perf_counter() - t)
-    n = diag.shape[0]
-    u = (np.empty(n + 1, np.int64), np.empty(vals.shape[0], idx.dtype), np.empty(vals.shape[0]))
     t = time.perf_counter()
-    K.upper_triangle(vals, ptr, idx, *u)
+    u = _upper_triangle(vals, ptr, idx)
     t_setup = time.perf_counter() - t
     x = x0.copy()
     t = time.perf_counter()
@@ -256,10 +261,7 @@ def main(argv=None):
     rtol = sim.cfg.mps.ppe_rtol
     K.pcg(*systems[0][:5], systems[0][5].copy(), rtol, 10)  # compile before timing
     K.pcg_ssor(*systems[0][:5], systems[0][5].copy(), rtol, 10, SSOR_OMEGA)
-    n0 = systems[0][0].shape[0]
-    u0 = (np.empty(n0 + 1, np.int64), np.empty(systems[0][1].shape[0], systems[0][3].dtype), np.empty(systems[0][1].shape[0]))
-    K.upper_triangle(systems[0][1], systems[0][2], systems[0][3], *u0)
-    K.pcg_sym(systems[0][0], *u0, systems[0][4], systems[0][5].copy(), rtol, 10)
+    K.pcg_sym(systems[0][0], *_upper_triangle(*systems[0][1:4]), systems[0][4], systems[0][5].copy(), rtol, 10)
     reused = _Setup()
     CPUBackend._amg_setup(reused, *systems[0][:4])
     per = {}

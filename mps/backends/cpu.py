@@ -54,6 +54,7 @@ class CPUState:
         self.cvals = self.cidx = self.cptr = None  # the PPE matrix without explicit zeros (solve_ppe)
         self.ssor = None  # mps.ppe_solver = "pcg_ssor": (lptr, lidx, lval, uptr, uidx, uval) buffers (solve_ppe)
         self.ssor_order = None  # "pcg_ssor": (order, rank) of the sweeps: the particles along x at the last list build
+        self.ssor_vecs = None  # "pcg_ssor": (3, N) buffer of diag, rhs and x in the sweeps' order (solve_ppe)
         self.sym = None  # mps.ppe_solver = "pcg_sym": (uptr, uidx, uval) buffers of the upper triangle (solve_ppe)
         lo, hi = self.pos.min(axis=0), self.pos.max(axis=0)
         self.box = (lo, hi, float(np.max(hi - lo)))  # initial extent: particles far outside = diverged
@@ -217,9 +218,13 @@ class CPUBackend(Backend):
                 st.ssor_order = (o, rk)
             o, rk = st.ssor_order
             K.split_triangles_ordered(vals, st.ptr, st.idx, o, rk, *st.ssor)
-            xo = x[o]
-            it, res = K.pcg_ssor_split(diag[o], *st.ssor, rhs[o], xo, st.prm.ppe_rtol, st.prm.ppe_maxiter,
-                                       st.prm.ssor_omega)
+            if st.ssor_vecs is None or st.ssor_vecs.shape[1] != n:  # diag, rhs, x in the sweeps' order
+                st.ssor_vecs = np.empty((3, n))
+            do, bo, xo = st.ssor_vecs
+            np.take(diag, o, out=do)
+            np.take(rhs, o, out=bo)
+            np.take(x, o, out=xo)
+            it, res = K.pcg_ssor_split(do, *st.ssor, bo, xo, st.prm.ppe_rtol, st.prm.ppe_maxiter, st.prm.ssor_omega)
             x[o] = xo
         elif st.prm.ppe_solver == PPE_SOLVERS["pcg_sym"]:
             if st.sym is None or st.sym[1].shape[0] < vals.shape[0]:  # the triangle's buffers, grown with the list

@@ -383,6 +383,29 @@ def _block_bounds(n):
 
 
 @njit(cache=True)
+def _cg_update(x, p, r, q, z, diag, alpha, bb):
+    """CG's update after the product q = A p: x += alpha p, r -= alpha q, z = r / diag (Jacobi), q = 0;
+    returns (r.z, r.r), each summed within the blocks bb[k]:bb[k+1] and then over the blocks in order."""
+    rz = 0.0
+    rr = 0.0
+    for blk in range(bb.shape[0] - 1):
+        srz = 0.0
+        srr = 0.0
+        for i in range(bb[blk], bb[blk + 1]):
+            x[i] += alpha * p[i]
+            ri = r[i] - alpha * q[i]
+            r[i] = ri
+            zi = ri / diag[i]
+            z[i] = zi
+            q[i] = 0.0
+            srz += ri * zi
+            srr += ri * ri
+        rz += srz
+        rr += srr
+    return rz, rr
+
+
+@njit(cache=True)
 def pcg_serial(diag, vals, ptr, idx, b, x, rtol, maxiter):
     """:func:`pcg` in one serial loop nest, for small systems where the parallel regions' start-up
     costs more than the work (2D cases, issue 12): the matrix-vector product is fused with the
@@ -437,21 +460,7 @@ def pcg_serial(diag, vals, ptr, idx, b, x, rtol, maxiter):
                 spq += p[i] * s
             pq += spq
         alpha = rz / pq
-        rz_new = 0.0
-        rr = 0.0
-        for blk in range(_DOT_BLOCKS):
-            srz = 0.0
-            srr = 0.0
-            for i in range(bb[blk], bb[blk + 1]):
-                x[i] += alpha * p[i]
-                ri = r[i] - alpha * q[i]
-                r[i] = ri
-                zi = ri / diag[i]
-                z[i] = zi
-                srz += ri * zi
-                srr += ri * ri
-            rz_new += srz
-            rr += srr
+        rz_new, rr = _cg_update(x, p, r, q, z, diag, alpha, bb)
         beta = rz_new / rz
         rz = rz_new
         for i in range(n):
@@ -774,21 +783,12 @@ def pcg_sym(diag, uptr, uidx, uval, b, x, rtol, maxiter):
         rr += ri * ri
         q[i] = 0.0
     res = math.sqrt(rr) / bnorm
+    one_block = np.array([0, n], np.int64)  # plain sums (serial: no block order to keep)
     it = 0
     while res > rtol and it < maxiter:  # (a NaN residual stops at once, as in pcg)
         pq = _sym_product(diag, uptr, uidx, uval, p, q)  # q = A p, and p.q
         alpha = rz / pq
-        rz_new = 0.0
-        rr = 0.0
-        for i in range(n):
-            x[i] += alpha * p[i]
-            ri = r[i] - alpha * q[i]
-            r[i] = ri
-            zi = ri / diag[i]
-            z[i] = zi
-            rz_new += ri * zi
-            rr += ri * ri
-            q[i] = 0.0
+        rz_new, rr = _cg_update(x, p, r, q, z, diag, alpha, one_block)  # (q back to zero for the next scatter)
         beta = rz_new / rz
         rz = rz_new
         for i in range(n):
