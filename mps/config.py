@@ -73,6 +73,8 @@ class MPS:
     stab_coef: float = 1.0  # -, kappa of corrected_stab's restoring term 2 kappa (P_i - Phat_i) S_i
     stab_normal: float = 1.0  # -, corrected_stab near the free surface: the restoring term's part normal to the
     #                           surface is multiplied by this (1 = the term as is; 0 = along the surface only, as OPS)
+    sound_speed: float = 0.0  # m/s, a slightly compressible projection: (P^{n+1} - P^n)/(rho c^2 dt) = -div u^{n+1}
+    #                           adds 1/(c dt)^2 P^{n+1} to both sides of the PPE (bodies.ppe_row); 0 = incompressible (the paper)
     shift_velocity: str = "keep"  # "keep": a shifted particle keeps its velocity | "taylor": u_i += (dr_i . grad) u_i,
     #                               the velocity at the new position (Xu, Stansby & Laurence 2009; bodies.shift)
     shift_scale: str = "constant"  # "constant" (A l0^2 every step) | "velocity" (A l0 |u| dt: no shift where still)
@@ -304,6 +306,8 @@ def validate(cfg: Config) -> None:
     _range(0.0 <= m2.surface_offset <= 1.0, "mps.surface_offset", m2.surface_offset, "0 <= offset <= 1 (l0)")
     _range(0.0 <= m2.stab_coef <= 4.0, "mps.stab_coef", m2.stab_coef, "0 <= kappa <= 4")
     _range(0.0 <= m2.stab_normal <= 1.0, "mps.stab_normal", m2.stab_normal, "0 <= stab_normal <= 1")
+    _range(m2.sound_speed == 0.0 or 1.0 <= m2.sound_speed <= 1500.0, "mps.sound_speed", m2.sound_speed,
+           "0 (incompressible) or 1 <= c <= 1500 m/s")
     _range(m2.shift_velocity == "keep" or m2.shift != "none", "mps.shift_velocity", m2.shift_velocity,
            "'keep' unless mps.shift is on (it corrects the shifted particles' velocity)")
     _range(m2.stab_normal == 1.0 or m2.gradient == "corrected_stab", "mps.stab_normal", m2.stab_normal,

@@ -74,7 +74,8 @@ def resolve_config(case_or_file: str, overrides: list[dict] = ()) -> C.Config:
 
 
 def build_particles(cfg: C.Config):
-    """Layout of the case -> host arrays; initial pressure hydrostatic (a CG starting guess)."""
+    """Layout of the case -> host arrays; initial pressure hydrostatic (a CG starting guess, and the
+    P^n of the first step's acoustic term with mps.sound_speed > 0)."""
     lay = get_case(cfg.case).build(cfg)
     nf, nw = len(lay.fluid), len(lay.wall)
     if nf == 0:

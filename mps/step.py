@@ -68,6 +68,7 @@ def step_params(cfg: Config) -> tuple[StepParams, LatticeConstants]:
         volume=m.dx ** m.dim, gradient_mode=GRADIENTS[m.gradient], shift_mode=SHIFTS[m.shift],
         shift_coef=m.shift_coef, free_slip=int(m.wall_slip == "free_slip"),
         shift_velocity=int(m.shift_scale == "velocity"), shift_taylor=int(m.shift_velocity == "taylor"), stab_coef=m.stab_coef, stab_normal=m.stab_normal,
+        sound_speed=m.sound_speed,
         ppe_solver=PPE_SOLVERS[m.ppe_solver], amg_reuse=m.amg_reuse, ssor_omega=m.ssor_omega,
         viscous_central=int(m.viscous == "central"), visc_scale=lc.central_scale,
         surface_offset=m.surface_offset * m.dx,

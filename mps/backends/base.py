@@ -55,6 +55,7 @@ class StepParams:
     shift_coef: float = 0.0  # mps.shift_coef: A of dr = -A l0^2 S_i
     stab_coef: float = 1.0  # mps.stab_coef: kappa of corrected_stab's restoring term
     stab_normal: float = 1.0  # mps.stab_normal: factor of the restoring term's normal part near the surface
+    sound_speed: float = 0.0  # mps.sound_speed: m/s, the PPE's acoustic term 1/(c dt)^2 (0 = incompressible)
     shift_velocity: int = 0  # mps.shift_scale: 1 = dr scales with |u| dt (Skillen et al. 2013)
     shift_taylor: int = 0  # mps.shift_velocity: 1 = a shifted particle takes the velocity at its new position
     free_slip: int = 0  # mps.wall_slip: 1 = free slip (walls and dummies left out of the viscous term)

@@ -52,7 +52,7 @@ SKIP_MARGIN = 1.0 + 1e-9
 _FLOATS = ("dt", "rho", "nu", "g", "re_n", "re_lap", "n0", "lap_scale", "d_over_n0", "fmag0",
            "alpha", "beta", "delta", "beta_wall", "gamma", "coll_d2", "restitution",
            "dim", "l0", "shift_coef", "fallback_det", "stab_coef", "visc_scale", "surface_offset", "lap_full",
-           "stab_normal")
+           "stab_normal", "sound_speed")
 _INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zero
          "gradient",  # GRADIENTS
          "shift",  # SHIFTS
@@ -336,7 +336,7 @@ def surface_value(i, pos, p, ptype, surf, ptr, idx, c, ps):
 
 
 @body
-def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, diag, vals, rhs):
+def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
     """Row i of A = -<lap> (eq. 5) and b = -(source of eq. 7), on the neighbour-list pattern.
 
     Rows of fluid and wall particles that are not on the surface are unknowns.  Surface
@@ -351,6 +351,15 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, diag, vals, rhs):
     full sum 2D/lambda less the present neighbours' (dummies counted as present), enters the
     diagonal as Dirichlet neighbours with P = 0 (issue 11, session 6), in the rows that have a
     free-surface fluid particle within the Laplacian's radius (elsewhere a deficit is disorder).
+
+    With ``c.sound_speed`` = c_s > 0 (mps.sound_speed) the liquid is slightly compressible, with
+    the continuity equation (1/(rho c_s^2)) DP/Dt = -div u on the divergence: the implicit step
+    (P^{n+1} - P^n)/(rho c_s^2 dt) = -div u^{n+1}, u^{n+1} = u* - dt/rho grad P^{n+1}, adds
+    kappa = 1/(c_s dt)^2 to the diagonal and kappa P^n to b (P^n = ``p``, the last step's pressure).
+    A still liquid keeps its hydrostatic pressure exactly (P^{n+1} = P^n cancels the term); a change
+    of pressure builds up over the acoustic time l0/c_s instead of one step, and a row with few
+    unknown neighbours (a wall particle just wetted) is held by kappa rather than by its small
+    Laplacian (issue 11, session 11: the contact-line force spikes).
     """
     active = ptype[i] != DUMMY and surf[i] == 0
     d = 0.0
@@ -392,8 +401,11 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, diag, vals, rhs):
     if c.void_dirichlet and active and near_surface and wsum < c.lap_full:
         d += c.lap_full - wsum  # the kernel's missing (void) neighbours as Dirichlet P = 0
     if active and d > 0.0:
-        diag[i] = d
-        rhs[i] = -ppe_source(div, n[i], c.n0, c.gamma, c.rho, c.dt) + bd
+        kap = 0.0
+        if c.sound_speed > 0.0:
+            kap = 1.0 / (c.sound_speed * c.dt * c.sound_speed * c.dt)
+        diag[i] = d + kap
+        rhs[i] = -ppe_source(div, n[i], c.n0, c.gamma, c.rho, c.dt) + bd + kap * p[i]
     else:
         diag[i] = 1.0
         rhs[i] = ps[i]

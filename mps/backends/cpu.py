@@ -187,7 +187,7 @@ class CPUBackend(Backend):
         K.surface_values(st.pos, st.p, st.ptype, st.surf, st.sptr, st.sidx, st.c, st.ps)
 
     def assemble_ppe(self, st):
-        K.assemble_ppe(st.pos, st.vel, st.ptype, st.surf, st.n, st.ptr, st.idx, st.c, st.ps, st.diag, st.vals,
+        K.assemble_ppe(st.pos, st.vel, st.ptype, st.surf, st.n, st.ptr, st.idx, st.c, st.ps, st.p, st.diag, st.vals,
                        st.rhs)
 
     def solve_ppe(self, st):

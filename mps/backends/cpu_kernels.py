@@ -222,9 +222,9 @@ def surface_values(pos, p, ptype, surf, ptr, idx, c, ps):
 
 
 @njit(parallel=True, cache=True)
-def assemble_ppe(pos, vel, ptype, surf, n, ptr, idx, c, ps, diag, vals, rhs):
+def assemble_ppe(pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
     for i in prange(pos.shape[0]):
-        B.ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, diag, vals, rhs)
+        B.ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs)
 
 
 @njit(parallel=True, cache=True)

@@ -414,7 +414,7 @@ class CUDABackend(Backend):
 
     def assemble_ppe(self, st):
         self._launch(self.K.assemble_ppe, st.size)(st.d_pos, st.d_vel, st.d_ptype, st.d_surf, st.d_n, st.d_ptr,
-                                                   st.d_idx, st.c, st.d_ps, st.d_diag, st.d_vals, st.d_rhs)
+                                                   st.d_idx, st.c, st.d_ps, st.d_p, st.d_diag, st.d_vals, st.d_rhs)
 
     def solve_ppe(self, st):
         """Jacobi-PCG on the device (as cpu_kernels.pcg): convergence is decided on the device; the

@@ -442,10 +442,10 @@ def build(dtype_name: str, tpb: int) -> SimpleNamespace:
             b_surface_value(i, pos, p, ptype, surf, ptr, idx, c, ps)
 
     @cuda.jit
-    def assemble_ppe(pos, vel, ptype, surf, n, ptr, idx, c, ps, diag, vals, rhs):
+    def assemble_ppe(pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
         i = cuda.grid(1)
         if i < pos.shape[0]:
-            b_ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, diag, vals, rhs)
+            b_ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs)
 
     @cuda.jit
     def finish_surface(p, ptype, surf, ps):
@@ -703,7 +703,7 @@ def signatures(dtype_name: str) -> dict:
         "number_density": (V, I32, I32, float64, S),
         "density_and_surface": (V, I8, I32, I32, C, S, I8, S),
         "surface_values": (V, S, I8, I8, I32, I32, C, S),
-        "assemble_ppe": (V, V, I8, I8, S, I32, I32, C, S, S, S, S),
+        "assemble_ppe": (V, V, I8, I8, S, I32, I32, C, S, S, S, S, S),
         "pcg_start_x": (S, S, S, D),
         "pcg_residual": (S, S, I32, I32, S, D, D, D, D, P),
         "pcg_start_final": (P, i64, D, float64, float64),

@@ -285,3 +285,64 @@ def test_shift_velocity_needs_a_shift():
     with pytest.raises(C.ConfigError, match="mps.shift_velocity"):
         resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "corrected_ops", "shift_velocity": "spline"}}])
     assert resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "corrected_ops", "shift_velocity": "taylor"}}])
+
+
+def _compressed_block(c_s, p_prev):
+    """The PPE of a still block (top row Dirichlet P = 0) under a uniform compression u = (0, 0, -a z),
+    assembled with mps.sound_speed = c_s (0: incompressible) and the last step's pressure p_prev, and
+    solved; returns (P, diag, rhs, the sum-form divergence, the active rows)."""
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    ax = np.arange(-10, 11) * L0
+    X, Z = np.meshgrid(ax, np.arange(-16, 1) * L0, indexing="ij")
+    pos = np.zeros((X.size, 3))
+    pos[:, 0], pos[:, 2] = X.ravel(), Z.ravel()
+    vel = np.zeros_like(pos)
+    vel[:, 2] = -0.5 * (pos[:, 2] + 0.08)  # div u = -0.5 1/s: a compression of the whole block
+    surf = (pos[:, 2] > -0.5 * L0).astype(np.int8)
+    ptype = np.full(len(pos), FLUID, np.int8)
+    ptr, idx = K.neighbour_list(pos, lc.re_lap)
+    c = _consts(lc, dt=1e-3, rho=1000.0)._replace(sound_speed=float(c_s))
+    diag, vals, rhs = np.empty(len(pos)), np.empty(len(idx)), np.empty(len(pos))
+    K.assemble_ppe(pos, vel, ptype, surf, np.full(len(pos), lc.n0), ptr, idx, c, np.zeros(len(pos)),
+                   p_prev, diag, vals, rhs)
+    x = np.zeros(len(pos))
+    K.pcg(diag, vals, ptr, idx, rhs, x, 1e-12, 5000)
+    div = np.empty(len(pos))
+    K.divergence(pos, vel, ptr, idx, lc.re_n, lc.d_over_n0, div)
+    return x, diag, rhs, div, surf == 0
+
+
+def test_sound_speed_adds_the_acoustic_term_and_keeps_a_steady_pressure():
+    """mps.sound_speed = c (bodies.ppe_row): (P^{n+1} - P^n)/(rho c^2 dt) = -div u^{n+1} puts
+    kappa = 1/(c dt)^2 on the diagonal and kappa P^n on the right-hand side of the active rows."""
+    zero = np.zeros(21 * 17)
+    p0, d0, b0, div, act = _compressed_block(0.0, zero)
+    assert np.all(p0[act] > 0.0)  # the compression is resisted
+    for c_s in (5.0, 40.0):
+        kap = 1.0 / (c_s * 1e-3) ** 2
+        _, d1, b1, _, _ = _compressed_block(c_s, zero)
+        assert np.allclose(d1[act], d0[act] + kap, rtol=1e-14) and np.array_equal(d1[~act], d0[~act])
+        assert np.array_equal(b1, b0)
+        # a pressure that already holds the incompressible solution is kept (P^{n+1} = P^n cancels the term)
+        p1, _, b2, _, _ = _compressed_block(c_s, p0)
+        assert np.allclose(b2[act], b0[act] + kap * p0[act], rtol=1e-12) and np.array_equal(b2[~act], b0[~act])
+        assert np.max(np.abs(p1 - p0)) < 1e-8 * np.max(p0)
+    # from P^n = 0 a very compressible liquid raises its pressure by the acoustic step rho c^2 dt (-div u)
+    # in the bulk (the Laplacian is 1/400 of kappa here), and a nearly incompressible one reaches P0
+    c_s = 0.25
+    p_soft, *_ = _compressed_block(c_s, zero)
+    bulk = act & (np.abs(np.arange(21 * 17) // 17 - 10) < 6)
+    acoustic = -1000.0 * c_s ** 2 * 1e-3 * div
+    assert np.allclose(p_soft[bulk], acoustic[bulk], rtol=0.01)
+    # a stiffer liquid approaches P0 in one step: the deficit is kappa over the block's lowest eigenvalue
+    # (its acoustic crossing, about (2 H / (pi c dt))^2 = 0.5 % at c = 1500 m/s here), so it falls as 1/c^2
+    deficit = {c_s: np.max(np.abs(_compressed_block(c_s, zero)[0] - p0)) / np.max(p0) for c_s in (375.0, 1500.0)}
+    assert deficit[1500.0] < 0.01
+    assert 14.0 < deficit[375.0] / deficit[1500.0] < 16.5
+
+
+def test_sound_speed_is_range_checked():
+    for bad in (-1.0, 0.5, 2000.0):
+        with pytest.raises(C.ConfigError, match=r"mps\.sound_speed .*0 \(incompressible\) or 1 <= c <= 1500"):
+            resolve_config("cylinder_sway_2d", [{"mps": {"sound_speed": bad}}])
+    assert resolve_config("cylinder_sway_2d", [{"mps": {"sound_speed": 30.0}}]).mps.sound_speed == 30.0

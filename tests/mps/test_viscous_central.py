@@ -170,7 +170,7 @@ def test_ppe_void_dirichlet_fills_the_missing_neighbours_of_rows_under_the_surfa
                  d_over_n0=lc.d_over_n0, dim=2.0, l0=L0, lap_full=full, void_dirichlet=void)
         diag, vals, rhs = np.empty(len(pos)), np.empty(len(idx)), np.empty(len(pos))
         K.assemble_ppe(pos, np.zeros_like(pos), ptype, surf, np.full(len(pos), lc.n0), ptr, idx, B.Consts(**z),
-                       np.zeros(len(pos)), diag, vals, rhs)
+                       np.zeros(len(pos)), np.zeros(len(pos)), diag, vals, rhs)
         diags[void] = diag
     second = (np.abs(pos[:, 2] - 7 * L0) < 1e-9) & (np.abs(pos[:, 0]) < 4.5 * L0)  # one row under the surface
     deep = (np.abs(pos[:, 2]) < 1e-9) & (np.abs(pos[:, 0]) < 4.5 * L0)
