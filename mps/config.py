@@ -154,6 +154,10 @@ SCHEMES = {
     # over round-off ensembles (BENCHMARKS.md, issue 11, session 10)
     "corrected_ops_n05": {"gradient": "corrected_stab", "shift": "ops", "shift_coef": 0.02, "collision": True,
                           "stab_normal": 0.5},
+    # corrected_ops_n05 with the slightly compressible projection at c = 40 m/s (mps.sound_speed): the raw
+    # force's spikes a third lower, 2-3x fewer PCG iterations, the other checks unmoved (issue 11, session 11)
+    "corrected_ops_n05_c40": {"gradient": "corrected_stab", "shift": "ops", "shift_coef": 0.02, "collision": True,
+                              "stab_normal": 0.5, "sound_speed": 40.0},
 }
 
 

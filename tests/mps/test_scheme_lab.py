@@ -147,6 +147,8 @@ def test_named_schemes_fill_their_keys_and_refuse_contradictions():
     assert (c.mps.gradient, c.mps.shift, c.mps.shift_coef, c.mps.collision) == ("corrected_stab", "ops", 0.02, True)
     k = resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "corrected_ops_k05"}}])
     assert (k.mps.gradient, k.mps.stab_coef) == ("corrected_stab", 0.5) and c.mps.stab_coef == 1.0
+    a = resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "corrected_ops_n05_c40"}}])
+    assert (a.mps.gradient, a.mps.stab_normal, a.mps.sound_speed) == ("corrected_stab", 0.5, 40.0) and c.mps.sound_speed == 0.0
     p = resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "paper"}}])
     assert (p.mps.gradient, p.mps.shift, p.mps.collision) == ("symmetric", "none", False)
     d = resolve_config("cylinder_sway_2d", [])  # the defaults are the paper_collision set, keyed one by one
