@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import time
 
@@ -65,20 +66,25 @@ def time_case(case: str, dx: float, steps: int, threads: int) -> dict:
 
 
 STAGES = ("move_walls", "ensure_neighbours", "predict", "collide", "move_fluid", "density_and_surface",
-          "assemble_ppe", "solve_ppe", "finish_pressure", "correct", "tank_force")
+          "assemble_ppe", "solve_ppe", "finish_pressure", "correct", "shift", "tank_force")
 
 
-def stage_profile(case: str, dx: float, steps: int, sets: list[str] = ()) -> dict:
+def stage_profile(case: str, dx: float, steps: int, sets: list[str] = (), after: float = 0.0) -> dict:
     """Wall time per stage of mps.step.advance (each backend method timed around its call); ``sets``:
-    SECTION.KEY=VALUE overrides (--set)."""
+    SECTION.KEY=VALUE overrides (--set).  The run first steps to the simulated time ``after`` (at least 5
+    steps), untimed, so that a late, sloshing state can be profiled; the steps go through the run's own
+    loop (Simulation._step: the adaptive step's choice included, in "other")."""
     from .config import parse_override
 
     cfg = resolve_config(case, [{"mps": {"dx": dx}, "motion": {"frequency": 1.2}, "time": {"output_interval": 0.0}},
                                 *map(parse_override, sets)])
     sim = Simulation(cfg)
     be = sim.backend
-    for _ in range(5):
-        sim.t = advance(be, sim.state, cfg, sim.t).t
+    far = math.inf  # no end of run: the adaptive step is never clipped
+    iters = []
+    while sim.step_no < 5 or sim.t < after:
+        sim._step(iters, far)
+    t_start, builds0 = sim.t, int(sim.state.n_builds)
     spent = {k: 0.0 for k in STAGES}
 
     def timed(name, f):
@@ -91,11 +97,14 @@ def stage_profile(case: str, dx: float, steps: int, sets: list[str] = ()) -> dic
 
     for k in STAGES:
         setattr(be, k, timed(k, getattr(be, k)))
+    iters = []
     t0 = time.perf_counter()
     for _ in range(steps):
-        sim.t = advance(be, sim.state, cfg, sim.t).t
+        sim._step(iters, far)
     wall = time.perf_counter() - t0
     return {"case": case, "l0_m": dx, "particles": sim.counts["total"], "steps": steps, "wall_s": wall,
+            "t_start": t_start, "t_end": sim.t, "ppe_iterations_mean": sum(iters) / len(iters),
+            "neighbour_builds": int(sim.state.n_builds) - builds0,
             "ms_per_step": {k: 1e3 * v / steps for k, v in spent.items()},
             "other_ms_per_step": 1e3 * (wall - sum(spent.values())) / steps}
 
@@ -162,6 +171,8 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=100)
     ap.add_argument("--json", help="also write the rows to this file")
     ap.add_argument("--stages", metavar="CASE:DX", help="instead: time per stage of one case, e.g. cylinder_sway_2d:0.01")
+    ap.add_argument("--after", type=float, default=0.0, metavar="T",
+                    help="--stages: step to simulated time T [s] first (untimed), to profile a late state")
     a = ap.parse_args(argv)
     if a.json:
         os.makedirs(os.path.dirname(os.path.abspath(a.json)), exist_ok=True)
@@ -179,9 +190,11 @@ def main(argv=None):
         return
     if a.stages:
         case, dx = a.stages.split(":")
-        r = stage_profile(case, float(dx), a.steps, a.set)
+        r = stage_profile(case, float(dx), a.steps, a.set, a.after)
         print(f"\nmachine: {cpu_name()}, numba threads {numba.get_num_threads()}, load average "
-              f"{os.getloadavg()[0]:.2f}; {r['case']} l0 = {r['l0_m']} m, {r['particles']:,} particles, {r['steps']} steps\n")
+              f"{os.getloadavg()[0]:.2f}; {r['case']} l0 = {r['l0_m']} m, {r['particles']:,} particles, {r['steps']} steps "
+              f"from t = {r['t_start']:.4g} s to {r['t_end']:.4g} s, {r['ppe_iterations_mean']:.1f} PPE iterations per step, "
+              f"{r['neighbour_builds']} neighbour-list builds\n")
         print("| stage | ms/step | share |")
         print("|---|---:|---:|")
         tot = sum(r["ms_per_step"].values()) + r["other_ms_per_step"]

@@ -31,3 +31,16 @@ def test_compare_reports_both_variants_and_their_ratio(tmp_path, capsys):
 def test_compare_rejects_an_unknown_case():
     with pytest.raises(ConfigError, match=r"--cases 'cyl4d': unknown; valid: cyl2d, tank, cyl3d"):
         bench.main(["--compare", "mps.dt_mode=fixed,adaptive", "--cases", "cyl4d", "--t-sim", "0.01"])
+
+
+def test_stage_profile_can_start_late_and_times_the_shift(tmp_path, capsys):
+    """--stages CASE:DX --after T: the profile starts at simulated time T (the steps before it untimed),
+    through the run's own loop (here the adaptive step), and times the shift stage of a shifting scheme."""
+    out = tmp_path / "s.json"
+    bench.main(["--stages", "cylinder_sway_2d:0.03", "--steps", "4", "--after", "0.02", "--json", str(out),
+                "--set", "mps.scheme=corrected_ops", "--set", "mps.dt_mode=adaptive"])
+    text = capsys.readouterr().out
+    r = json.loads(out.read_text())
+    assert 0.02 <= r["t_start"] < r["t_end"] and r["steps"] == 4
+    assert r["ms_per_step"]["shift"] > 0.0 and r["ppe_iterations_mean"] >= 1 and r["neighbour_builds"] >= 0
+    assert f"from t = {r['t_start']:.4g} s" in text and "| shift |" in text
