@@ -74,7 +74,8 @@ class MPS:
     stab_normal: float = 1.0  # -, corrected_stab near the free surface: the restoring term's part normal to the
     #                           surface is multiplied by this (1 = the term as is; 0 = along the surface only, as OPS)
     sound_speed: float = 0.0  # m/s, a slightly compressible projection: (P^{n+1} - P^n)/(rho c^2 dt) = -div u^{n+1}
-    #                           adds 1/(c dt)^2 P^{n+1} to both sides of the PPE (bodies.ppe_row); 0 = incompressible (the paper)
+    #                           adds 1/(c dt)^2 P^{n+1} to the PPE's left side and 1/(c dt)^2 P^n to its right (bodies.ppe_row);
+    #                           0 = incompressible (the paper)
     shift_velocity: str = "keep"  # "keep": a shifted particle keeps its velocity | "taylor": u_i += (dr_i . grad) u_i,
     #                               the velocity at the new position (Xu, Stansby & Laurence 2009; bodies.shift)
     shift_scale: str = "constant"  # "constant" (A l0^2 every step) | "velocity" (A l0 |u| dt: no shift where still)
