@@ -72,13 +72,14 @@ def _sorted_positions(pos, order):
 
 
 @njit(parallel=True, cache=True)
-def _neighbour_pass(pos, spos, cutoff, cutoff2, lo, h, ncell, start, order, cap, tmp, counts, tmp2, counts2):
+def _neighbour_pass(pos, spos, cutoff, cutoff2, lo, h, ncell, start, order, stride, tmp, counts, tmp2, counts2):
     """One sweep over the 3^3 cells around each particle: the pairs closer than ``cutoff``, written to
-    row i's slot tmp[i * cap : (i + 1) * cap] (as many as fit) and counted in ``counts[i]`` (all of
-    them); those also closer than ``cutoff2`` likewise into tmp2 / counts2 (the short list).  The
+    row i's slot tmp[i * stride : (i + 1) * stride] (as many as fit in stride - 1: the last slot takes the
+    candidates that are not stored) and counted in ``counts[i]`` (all of them); those also closer than ``cutoff2`` likewise into tmp2 / counts2 (the short list).  The
     candidates are read from ``spos``, the positions in cell order (contiguous per cell)."""
     c2 = cutoff * cutoff
     d2 = cutoff2 * cutoff2
+    lim = stride - 1
     for i in prange(pos.shape[0]):
         xi = pos[i, 0]
         yi = pos[i, 1]
@@ -88,35 +89,35 @@ def _neighbour_pass(pos, spos, cutoff, cutoff2, lo, h, ncell, start, order, cap,
         cz = min(max(int((zi - lo[2]) / h), 0), ncell[2] - 1)
         m = 0
         m2 = 0
-        base = i * cap
+        base = i * stride
         for ax in range(max(cx - 1, 0), min(cx + 2, ncell[0])):
             for ay in range(max(cy - 1, 0), min(cy + 2, ncell[1])):
-                for az in range(max(cz - 1, 0), min(cz + 2, ncell[2])):
-                    c = (ax * ncell[1] + ay) * ncell[2] + az
-                    for k in range(start[c], start[c + 1]):
-                        dx = spos[k, 0] - xi
-                        dy = spos[k, 1] - yi
-                        dz = spos[k, 2] - zi
-                        r2 = dx * dx + dy * dy + dz * dz
-                        if r2 < c2:
-                            j = order[k]
-                            if j == i:
-                                continue
-                            if m < cap:
-                                tmp[base + m] = j
-                            m += 1
-                            if r2 < d2:
-                                if m2 < cap:
-                                    tmp2[base + m2] = j
-                                m2 += 1
+                # cells az = cz - 1 .. cz + 1 of one (ax, ay) column are neighbours in the cell order, so
+                # their particles are one contiguous run of spos: one loop, the same candidates in the same order
+                col = (ax * ncell[1] + ay) * ncell[2]
+                for k in range(start[col + max(cz - 1, 0)], start[col + min(cz + 2, ncell[2])]):
+                    dx = spos[k, 0] - xi
+                    dy = spos[k, 1] - yi
+                    dz = spos[k, 2] - zi
+                    r2 = dx * dx + dy * dy + dz * dz
+                    j = order[k]
+                    # branch-free compaction (faster: the test is taken ~40 % of the time, so a branch
+                    # mispredicts): the candidate is always stored in the next free slot (once the row is full,
+                    # in the spare last one; the caller then repeats the sweep) and the count advances if it
+                    # is a pair
+                    inside = (r2 < c2) & (j != i)
+                    tmp[base + min(m, lim)] = j
+                    m += inside
+                    tmp2[base + min(m2, lim)] = j
+                    m2 += inside & (r2 < d2)
         counts[i] = m
         counts2[i] = m2
 
 
 @njit(parallel=True, cache=True)
-def _gather_rows(tmp, cap, ptr, idx):
+def _gather_rows(tmp, stride, ptr, idx):
     for i in prange(ptr.shape[0] - 1):
-        base = i * cap
+        base = i * stride
         for m in range(ptr[i + 1] - ptr[i]):
             idx[ptr[i] + m] = tmp[base + m]
 
@@ -146,9 +147,10 @@ def sized_neighbour_list(pos, cutoff, cutoff2, cap):
     counts2 = np.empty(n, np.int64)
     cap = int(cap) if cap > 0 else 64
     while True:
-        tmp = np.empty(n * cap, np.int32)
-        tmp2 = np.empty(n * cap if cutoff2 > 0.0 else 0, np.int32)  # the kernel writes it only for r < cutoff2
-        _neighbour_pass(pos, spos, h, float(cutoff2), lo, h, ncell, start, order, cap, tmp, counts, tmp2, counts2)
+        stride = cap + 1  # a spare slot per row for the candidates that are not pairs (branch-free pass)
+        tmp = np.empty(n * stride, np.int32)
+        tmp2 = np.empty(n * stride, np.int32)  # written for every candidate; counts2 stays 0 without cutoff2
+        _neighbour_pass(pos, spos, h, float(cutoff2), lo, h, ncell, start, order, stride, tmp, counts, tmp2, counts2)
         longest = int(counts.max()) if n else 0
         if longest <= cap:
             break
@@ -159,7 +161,7 @@ def sized_neighbour_list(pos, cutoff, cutoff2, cap):
         np.cumsum(cnt, out=ptr[1:])
         idx = np.empty(ptr[-1], np.int32)
         if ptr[-1]:
-            _gather_rows(t, cap, ptr, idx)
+            _gather_rows(t, stride, ptr, idx)
         out += [ptr, idx]
     return out[0], out[1], out[2], out[3], longest
 

@@ -47,13 +47,16 @@ def _two_sweep_reference(pos, cutoff):
     return rows
 
 
+@pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("cap", [0, 3, 1000])
-def test_one_sweep_list_has_the_cell_order_whatever_the_room(cap):
+def test_one_sweep_list_has_the_cell_order_whatever_the_room(cap, dim):
     """Issue 12: rows that do not fit the room given repeat the sweep; the list (and each row's order,
-    which sets every stage's summation order) is the same for any room."""
+    which sets every stage's summation order) is the same for any room.  In 3D the longest row outgrows
+    the default room (64), and a full row is followed by more candidates: the branch-free pass must not
+    let them overwrite its last pair."""
     rng = np.random.default_rng(7)
     pos = np.zeros((400, 3))
-    pos[:, [0, 2]] = rng.uniform(0.0, 0.2, size=(400, 2))
+    pos[:, [0, 2] if dim == 2 else [0, 1, 2]] = rng.uniform(0.0, 0.2 if dim == 2 else 0.06, size=(400, dim))
     ptr, idx, sptr, sidx, longest = K.sized_neighbour_list(pos, 0.03, 0.02, cap)
     ref = _two_sweep_reference(pos, 0.03)
     assert [idx[ptr[i]:ptr[i + 1]].tolist() for i in range(400)] == ref
