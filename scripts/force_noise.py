@@ -1,9 +1,10 @@
-"""Raw against 10 Hz low-passed per-cycle peak of the tank force of one MPS run folder (issue 11).
+"""Raw against 10 Hz low-passed per-cycle peak of the tank force of one run folder (issue 11), either solver.
 
     .venv/bin/python scripts/force_noise.py RUN_DIR [--t0 4] [--t1 10]
 
 Both force signals of the run: Fx (forces.csv, the reaction formula of mps.step: exact only for
-the antisymmetric gradient of eq. 4) and Fx_wp (diagnostics.csv, the wall-pressure integral).
+the antisymmetric gradient of eq. 4) and Fx_wp (diagnostics.csv, the wall-pressure integral; MPS only:
+an OpenFOAM run folder has Fx alone).
 For each: mean per-cycle peak of |F| raw and low-passed at 10 Hz (compare.metrics.lowpass,
 zero-phase), their ratio, and the first harmonic (amplitude, phase against x_tank) over [t0, t1].
 """
@@ -37,11 +38,14 @@ def main(argv=None):
     cfg = json.loads(json.dumps(__import__("tomllib").loads((d / "config.toml").read_text())))
     f = float(cfg["motion"]["frequency"])
     t, x, fx = _read(d / "forces.csv", ["t", "x_tank", "Fx"])
-    td, fw = _read(d / "diagnostics.csv", ["t", "Fx_wp"])
+    signals = [("Fx", t, fx)]
+    if (d / "diagnostics.csv").exists():  # an MPS run: also the wall-pressure integral
+        td, fw = _read(d / "diagnostics.csv", ["t", "Fx_wp"])
+        signals.append(("Fx_wp", td, fw))
     n = int(math.floor((a.t1 - a.t0) * f + 1e-9))
     win = metrics.Window(t0=a.t0, t1=a.t0 + n / f, cycles=n, frequency=f)
     out = {"run": str(d), "frequency": f, "window": [win.t0, win.t1]}
-    for name, tt, y in (("Fx", t, fx), ("Fx_wp", td, fw)):
+    for name, tt, y in signals:
         raw = metrics.cycle_maxima(tt, y, win)
         low = metrics.cycle_maxima(tt, metrics.lowpass(tt, y, 10.0), win)
         xi = np.interp(tt, t, x)
