@@ -75,8 +75,9 @@ def _sorted_positions(pos, order):
 def _neighbour_pass(pos, spos, cutoff, cutoff2, lo, h, ncell, start, order, stride, tmp, counts, tmp2, counts2):
     """One sweep over the 3^3 cells around each particle: the pairs closer than ``cutoff``, written to
     row i's slot tmp[i * stride : (i + 1) * stride] (as many as fit in stride - 1: the last slot takes the
-    candidates that are not stored) and counted in ``counts[i]`` (all of them); those also closer than ``cutoff2`` likewise into tmp2 / counts2 (the short list).  The
-    candidates are read from ``spos``, the positions in cell order (contiguous per cell)."""
+    candidates that are not stored) and counted in ``counts[i]`` (all of them); those also closer than
+    ``cutoff2`` likewise into tmp2 / counts2 (the short list).  The candidates are read from ``spos``, the
+    positions in cell order (contiguous per cell)."""
     c2 = cutoff * cutoff
     d2 = cutoff2 * cutoff2
     lim = stride - 1
