@@ -150,7 +150,7 @@ class CPUBackend(Backend):
         if not force and K.max_displacement(st.pos, st.pos_at_list) <= 0.5 * st.prm.skin:
             return False
         lo0, hi0, size = st.box
-        lo, hi = st.pos.min(axis=0), st.pos.max(axis=0)
+        lo, hi = K.bounds(st.pos)
         if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
             raise DivergenceError("non-finite particle positions")
         if np.any(lo < lo0 - size) or np.any(hi > hi0 + size):

@@ -80,3 +80,18 @@ def test_short_list_keeps_the_pairs_within_its_radius_in_order():
     ptr0, idx0 = K.neighbour_list(pos, 0.04)  # the list alone (no short list built) is the same list
     assert np.array_equal(ptr0, ptr) and np.array_equal(idx0, idx)
     assert [sidx[sptr[i]:sptr[i + 1]].tolist() for i in range(300)] == _filtered(pos, ptr, idx, 0.025)
+
+
+def test_bounds_equal_numpy_and_see_non_finite_positions():
+    """Issue 12: the one-pass bounds used by the list rebuild are numpy's min / max; an axis holding a NaN or an
+    infinity stays non-finite, so the rebuild's divergence check still fires."""
+    rng = np.random.default_rng(3)
+    pos = rng.normal(size=(500, 3))
+    lo, hi = K.bounds(pos)
+    assert np.array_equal(lo, pos.min(axis=0)) and np.array_equal(hi, pos.max(axis=0))
+    for bad in (np.nan, np.inf, -np.inf):
+        p = pos.copy()
+        p[123, 1] = bad
+        lo, hi = K.bounds(p)
+        assert not (np.isfinite(lo[1]) and np.isfinite(hi[1]))
+        assert np.isfinite(lo[[0, 2]]).all() and np.isfinite(hi[[0, 2]]).all()
