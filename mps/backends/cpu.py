@@ -56,7 +56,7 @@ class CPUState:
         self.ssor_order = None  # "pcg_ssor": (order, rank) of the sweeps: the particles along x at the last list build
         self.ssor_vecs = None  # "pcg_ssor": (3, N) buffer of diag, rhs and x in the sweeps' order (solve_ppe)
         self.sym = None  # mps.ppe_solver = "pcg_sym": (uptr, uidx, uval) buffers of the upper triangle (solve_ppe)
-        lo, hi = self.pos.min(axis=0), self.pos.max(axis=0)
+        lo, hi = K.bounds(self.pos)
         self.box = (lo, hi, float(np.max(hi - lo)))  # initial extent: particles far outside = diverged
 
 
