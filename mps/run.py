@@ -245,10 +245,12 @@ class Simulation:
 
     # -- the loop ------------------------------------------------------------------------
     def run(self, run_dir: Path | None = None, argv=None, t_end: float | None = None, progress=None,
-            resume: "ckpt.Checkpoint | None" = None) -> RunResult:
+            resume: "ckpt.Checkpoint | None" = None, extra_writers=()) -> RunResult:
         """The time loop: one step, the guards (mps.guards), the writers that are due (mps.outputs).
         With ``resume`` (after :meth:`restore`) the run folder's files are cut back to the checkpoint's
-        step and continued; the config stays and the provenance gains a ``resumes`` entry."""
+        step and continued; the config stays and the provenance gains a ``resumes`` entry.
+        ``extra_writers`` (``outputs.Writer``) run after the run's own, e.g. a diagnostic's sampler
+        (scripts/wall_gap.py)."""
         cfg = self.cfg
         t_end = cfg.time.t_end if t_end is None else t_end
         n_steps = int(math.floor(t_end / self.prm.dt + 1e-9))
@@ -257,7 +259,7 @@ class Simulation:
         summary = self._summary(t_end, resume)
         iters = [] if resume is None else [int(i) for i in resume.ppe_iters]  # PPE iterations of every step
         history = outputs.ForceHistory(cfg.output.force_every)
-        writers: list[outputs.Writer] = [history]
+        writers: list[outputs.Writer] = [history, *extra_writers]
 
         def save_checkpoint():
             sched = {}

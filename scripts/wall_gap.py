@@ -11,7 +11,7 @@ nearest fluid particle (about 1 l0 on a wetted wall).  A force spike at 1.2 Hz i
 gap at about 1 m/s (docs/accuracy-search.md, session 14).
 
 Prints one JSON line (dry fraction, candidates, nearest-fluid distance mean / 90th percentile in l0); with ``--out``
-also writes forces.csv (t, x_tank, Fx) and a config.toml there, which ``scripts/force_noise.py`` reads.
+the run also leaves its run folder there (forces.csv, config.toml, ...), which ``scripts/force_noise.py`` reads.
 """
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from mps import config as C
+from mps.outputs import Writer
 from mps.run import Simulation, resolve_config
 
 FLUID, WALL = 0, 1
@@ -47,6 +48,24 @@ def gap_sample(pos, ptype, surf, x_tank: float, l0: float, side: float = 0.12, z
     return cand, dry, dist
 
 
+class GapSampler(Writer):
+    """A writer of the run loop: :func:`gap_sample` every ``every`` seconds from ``t0`` on, summed."""
+
+    def __init__(self, t0: float, every: float, l0: float, side: float, zmin: float, zmax: float):
+        self.next, self.every, self.l0, self.box = t0, every, l0, (side, zmin, zmax)
+        self.candidates, self.dry, self.dist = 0, 0, []
+
+    def due(self, number, t):
+        return t >= self.next - 1e-9
+
+    def write(self, sim, step):
+        self.next += self.every
+        st = sim.state
+        c, d, ds = gap_sample(st.pos, st.ptype, st.surf, step.info.x_tank, self.l0, *self.box)
+        self.candidates, self.dry = self.candidates + c, self.dry + d
+        self.dist += ds
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--dx", type=float, default=0.01)
@@ -59,40 +78,26 @@ def main(argv=None) -> int:
     ap.add_argument("--zmax", type=float, default=0.2)
     ap.add_argument("--case", default="cylinder_sway_2d")
     ap.add_argument("--set", action="append", default=[])
-    ap.add_argument("--out", default=None, help="folder for forces.csv and config.toml (force_noise.py)")
+    ap.add_argument("--out", default=None, help="run folder to keep (forces.csv for force_noise.py)")
     a = ap.parse_args(argv)
     if not 0.0 <= a.t0 < a.t_end:
         ap.error(f"--t0 {a.t0}: needs 0 <= t0 < t_end = {a.t_end}")
     if a.every <= 0.0:
         ap.error(f"--every {a.every}: needs > 0")
-    over = [{"mps": {"dx": a.dx}, "time": {"t_end": a.t_end, "output_interval": 0.0}}]
+    over = {"mps": {"dx": a.dx}, "time": {"t_end": a.t_end, "output_interval": 0.0}, "output": {"vtu": False}}
     if a.case == "cylinder_sway_2d":
-        over[0]["motion"] = {"frequency": a.freq}
-    cfg = resolve_config(a.case, over + [C.parse_override(s) for s in a.set])
-    sim = Simulation(cfg, "cpu")
-    st, it = sim.state, []
-    ts, xs, fx = [], [], []
-    nxt, cand, dry, dist = a.t0, 0, 0, []
-    while sim.t < a.t_end - 1e-9:
-        s = sim._step(it, a.t_end)
-        xt = cfg.tank_motion.state(sim.t)[0]
-        ts.append(sim.t)
-        xs.append(xt)
-        fx.append(float(s.force[0]))
-        if sim.t >= nxt - 1e-9:
-            nxt += a.every
-            c, d, ds = gap_sample(st.pos, st.ptype, st.surf, xt, a.dx, a.side, a.zmin, a.zmax)
-            cand, dry, dist = cand + c, dry + d, dist + ds
-    dd = np.array(dist) if dist else np.array([np.nan])
-    out = {"dx": a.dx, "freq": a.freq, "set": a.set, "window": [a.t0, a.t_end], "candidates": cand,
-           "dry_fraction": round(dry / cand, 4) if cand else None,
+        over["motion"] = {"frequency": a.freq}
+    cfg = resolve_config(a.case, [over] + [C.parse_override(s) for s in a.set])
+    run_dir = Path(a.out) if a.out else None
+    if run_dir is not None:
+        run_dir.mkdir(parents=True, exist_ok=True)
+    gap = GapSampler(a.t0, a.every, a.dx, a.side, a.zmin, a.zmax)
+    Simulation(cfg, "cpu").run(run_dir, progress=False, extra_writers=[gap])
+    dd = np.array(gap.dist) if gap.dist else np.array([np.nan])
+    out = {"dx": a.dx, "freq": a.freq, "set": a.set, "window": [a.t0, a.t_end], "candidates": gap.candidates,
+           "dry_fraction": round(gap.dry / gap.candidates, 4) if gap.candidates else None,
            "nearest_fluid_mean_l0": round(float(np.mean(dd)), 3),
            "nearest_fluid_p90_l0": round(float(np.percentile(dd, 90)), 3)}
-    if a.out:
-        d = Path(a.out)
-        d.mkdir(parents=True, exist_ok=True)
-        np.savetxt(d / "forces.csv", np.c_[ts, xs, fx], delimiter=",", header="t,x_tank,Fx", comments="")
-        (d / "config.toml").write_text(f"[motion]\nfrequency = {cfg.motion.frequency!r}\n")
     print(json.dumps(out))
     return 0
 
