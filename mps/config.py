@@ -74,6 +74,10 @@ class MPS:
     stab_coef: float = 1.0  # -, kappa of corrected_stab's restoring term 2 kappa (P_i - Phat_i) S_i
     stab_normal: float = 1.0  # -, corrected_stab near the free surface: the restoring term's part normal to the
     #                           surface is multiplied by this (1 = the term as is; 0 = along the surface only, as OPS)
+    stab_gate: float = 0.0  # -, corrected_stab's restoring term only where a particle is crowded: scaled by
+    #                         clip((n_i/n0 - 1)/gate, 0, 1) (0 = everywhere, as is; issue 11, session 15)
+    vel_filter: float = 0.0  # -, eps of a particle-scale velocity filter in the shift stage, u_i += eps (<u_j - u_i>_W
+    #                          - G_i <r_ij>_W), for fluid particles whose neighbours are all interior fluid (0 = off; bodies.shift)
     sound_speed: float = 0.0  # m/s, a slightly compressible projection: (P^{n+1} - P^n)/(rho c^2 dt) = -div u^{n+1}
     #                           adds 1/(c dt)^2 P^{n+1} to the PPE's left side and 1/(c dt)^2 P^n to its right (bodies.ppe_row);
     #                           0 = incompressible (the paper)
@@ -86,6 +90,8 @@ class MPS:
     #                              surface lies this far outside their centres); 0 = P_s = 0 (the paper)
     ppe_void: str = "neumann"  # PPE rows under the free surface: "neumann" (the kernel's missing neighbours add
     #                            nothing, eq. 5 as is) | "dirichlet" (they count as P = 0 neighbours; bodies.ppe_row)
+    ppe_moment: str = "none"  # PPE rows' first moment: "none" (eq. 5 as is) | "fluid" | "all" (fluid and wall rows):
+    #                           b_i -= sum_j a_ij r_ij . grad P_i^n, so a row is exact for a linear P (2D; bodies.ppe_row)
     viscous: str = "laplacian"  # "laplacian": nu <lap u> of eq. (5) (the paper) | "central": pairwise-central form
     #                             nu visc_scale sum_j ((u_j - u_i).e_ij) e_ij W, which dissipates 2 mu e:e (kernels.central_viscous_coef)
     wall_pressure: str = "solved"  # wall pressure of the force integral and the probes: "solved" (the wall rows of the
@@ -129,6 +135,7 @@ CHOICES = {
     ("mps", "wall_slip"): ("no_slip", "free_slip"),
     ("mps", "viscous"): ("laplacian", "central"),
     ("mps", "ppe_void"): ("neumann", "dirichlet"),
+    ("mps", "ppe_moment"): ("none", "fluid", "all"),
     ("mps", "wall_pressure"): ("solved", "fluid"),
     ("mps", "shift_scale"): ("constant", "velocity"),
     ("mps", "shift_velocity"): ("keep", "taylor"),
@@ -317,6 +324,10 @@ def validate(cfg: Config) -> None:
     _range(0.0 <= m2.surface_offset <= 1.0, "mps.surface_offset", m2.surface_offset, "0 <= offset <= 1 (l0)")
     _range(0.0 <= m2.stab_coef <= 4.0, "mps.stab_coef", m2.stab_coef, "0 <= kappa <= 4")
     _range(0.0 <= m2.stab_normal <= 1.0, "mps.stab_normal", m2.stab_normal, "0 <= stab_normal <= 1")
+    _range(0.0 <= m2.stab_gate <= 1.0, "mps.stab_gate", m2.stab_gate, "0 <= gate <= 1 (0 = off)")
+    _range(0.0 <= m2.vel_filter <= 0.5, "mps.vel_filter", m2.vel_filter, "0 <= eps <= 0.5 (0 = off)")
+    _range(m2.vel_filter == 0.0 or m2.shift != "none", "mps.vel_filter", m2.vel_filter,
+           "0 unless mps.shift is on (the filter runs in the shift stage)")
     _range(m2.sound_speed == 0.0 or 1.0 <= m2.sound_speed <= 1500.0, "mps.sound_speed", m2.sound_speed,
            "0 (incompressible) or 1 <= c <= 1500 m/s")
     _range(m2.shift_velocity == "keep" or m2.shift != "none", "mps.shift_velocity", m2.shift_velocity,
@@ -330,6 +341,7 @@ def validate(cfg: Config) -> None:
     _range(m2.shift == "none" or m2.shift_coef > 0.0, "mps.shift_coef", m2.shift_coef, "> 0 when mps.shift is not 'none'")
     _range(m2.dim == 2 or (m2.gradient == "symmetric" and m2.shift == "none"), "mps.gradient", m2.gradient,
            "'symmetric' with mps.dim = 3 (the scheme-lab gradient and shift options are 2D only for now)")
+    _range(m2.dim == 2 or m2.ppe_moment == "none", "mps.ppe_moment", m2.ppe_moment, "'none' with mps.dim = 3 (2D only for now)")
     _range(m2.max_estimated_hours >= 0.0, "mps.max_estimated_hours", m2.max_estimated_hours, ">= 0 h (0 = no limit)")
     _range(m2.energy_jump >= 0.0, "mps.energy_jump", m2.energy_jump, ">= 0 (0 = no kinetic-energy check)")
     if ini.kind == "column":

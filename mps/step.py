@@ -48,7 +48,7 @@ import numpy as np
 
 from .backends.base import PPE_SOLVERS, StepParams
 from .config import Config
-from .backends.bodies import GRADIENTS, SHIFTS
+from .backends.bodies import GRADIENTS, PPE_MOMENTS, SHIFTS
 from .physics.lattice import LatticeConstants
 from .physics.motion import RigidState
 
@@ -99,11 +99,13 @@ def step_params(cfg: Config) -> tuple[StepParams, LatticeConstants]:
         volume=m.dx ** m.dim, gradient_mode=GRADIENTS[m.gradient], shift_mode=SHIFTS[m.shift],
         shift_coef=m.shift_coef, free_slip=int(m.wall_slip == "free_slip"),
         shift_velocity=int(m.shift_scale == "velocity"), shift_taylor=int(m.shift_velocity == "taylor"), stab_coef=m.stab_coef, stab_normal=m.stab_normal,
+        stab_gate=m.stab_gate, vel_filter=m.vel_filter,
         sound_speed=m.sound_speed,
         ppe_solver=PPE_SOLVERS[m.ppe_solver], amg_reuse=m.amg_reuse, ssor_omega=m.ssor_omega,
         viscous_central=int(m.viscous == "central"), visc_scale=lc.central_scale,
         surface_offset=m.surface_offset * m.dx,
         void_dirichlet=int(m.ppe_void == "dirichlet"), lap_full=lc.lap_scale * lc.n0_lap,
+        lap_moment=PPE_MOMENTS[m.ppe_moment],
         wall_pressure_fluid=int(m.wall_pressure == "fluid"),
         gamma_set=m.gamma, liquid_height=cfg.liquid_height,
     )

@@ -55,12 +55,15 @@ class StepParams:
     shift_coef: float = 0.0  # mps.shift_coef: A of dr = -A l0^2 S_i
     stab_coef: float = 1.0  # mps.stab_coef: kappa of corrected_stab's restoring term
     stab_normal: float = 1.0  # mps.stab_normal: factor of the restoring term's normal part near the surface
+    stab_gate: float = 0.0  # mps.stab_gate: > 0 scales the restoring term by clip((n_i/n0 - 1)/gate, 0, 1)
+    vel_filter: float = 0.0  # mps.vel_filter: eps of the interior particle-scale velocity filter (bodies.shift)
     sound_speed: float = 0.0  # mps.sound_speed: m/s, the PPE's acoustic term 1/(c dt)^2 (0 = incompressible)
     shift_velocity: int = 0  # mps.shift_scale: 1 = dr scales with |u| dt (Skillen et al. 2013)
     shift_taylor: int = 0  # mps.shift_velocity: 1 = a shifted particle takes the velocity at its new position
     free_slip: int = 0  # mps.wall_slip: 1 = free slip (walls and dummies left out of the viscous term)
     surface_offset: float = 0.0  # mps.surface_offset x l0 [m]: surface particles get P_s = offset |dP/dn|
     void_dirichlet: int = 0  # mps.ppe_void: 1 = the PPE's missing neighbours count as Dirichlet P = 0
+    lap_moment: int = 0  # mps.ppe_moment: 0 none, 1 fluid rows, 2 fluid and wall rows (bodies.ppe_row)
     lap_full: float = 0.0  # lap_scale x n0 at the Laplacian's radius: the full lattice's weight sum [1/m^2]
     viscous_central: int = 0  # mps.viscous: 1 = the pairwise-central viscous form
     visc_scale: float = 0.0  # its lattice constant 2 / sum_j W x^2 z^2 / r^2 (LatticeConstants.central_scale) [1/m^2]

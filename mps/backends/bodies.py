@@ -43,6 +43,7 @@ from ..physics.kernels import (
 #: scheme options (issue 11; docs/accuracy-search.md): the integer codes carried in Consts
 GRADIENTS = {"symmetric": 0, "difference": 1, "corrected": 2, "corrected_stab": 3, "corrected_pair": 4}
 SHIFTS = {"none": 0, "fickian": 1, "ops": 2}
+PPE_MOMENTS = {"none": 0, "fluid": 1, "all": 2}
 #: det(D M_i) below which the corrective matrix falls back to D I (sparse / one-sided neighbourhoods)
 CORRECTION_FALLBACK_DET = 0.3
 #: a pair with r^2 > (SKIP_MARGIN re)^2 is certainly outside the kernel (sqrt(r^2) >= re, so W = 0 exactly)
@@ -52,7 +53,7 @@ SKIP_MARGIN = 1.0 + 1e-9
 _FLOATS = ("dt", "rho", "nu", "g", "re_n", "re_lap", "n0", "lap_scale", "d_over_n0", "fmag0",
            "alpha", "beta", "delta", "beta_wall", "gamma", "coll_d2", "restitution",
            "dim", "l0", "shift_coef", "fallback_det", "stab_coef", "visc_scale", "surface_offset", "lap_full",
-           "stab_normal", "sound_speed")
+           "stab_normal", "sound_speed", "stab_gate", "vel_filter")
 _INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zero
          "gradient",  # GRADIENTS
          "shift",  # SHIFTS
@@ -60,7 +61,8 @@ _INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zer
          "shift_velocity",  # 1: the shift scales with |u_i| dt (mps.shift_scale = "velocity")
          "viscous_central",  # 1: the pairwise-central viscous form (mps.viscous = "central")
          "void_dirichlet",  # 1: the PPE Laplacian counts missing (void) neighbours as P = 0 (mps.ppe_void)
-         "shift_taylor")  # 1: a shifted particle takes the velocity at its new position (mps.shift_velocity)
+         "shift_taylor",  # 1: a shifted particle takes the velocity at its new position (mps.shift_velocity)
+         "lap_moment")  # mps.ppe_moment: 0 none, 1 the fluid rows, 2 fluid and wall rows (bodies.ppe_row)
 #: the run's constants, every stage reads them from here (float64, the integer switches int64)
 Consts = namedtuple("Consts", _FLOATS + _INTS)
 N_FLOAT_CONSTS = len(_FLOATS)
@@ -75,7 +77,7 @@ def consts(prm) -> Consts:
                   gradient=int(prm.gradient_mode), shift=int(prm.shift_mode),
                   free_slip=int(prm.free_slip), shift_velocity=int(prm.shift_velocity),
                   viscous_central=int(prm.viscous_central), void_dirichlet=int(prm.void_dirichlet),
-                  shift_taylor=int(prm.shift_taylor), **vals)
+                  shift_taylor=int(prm.shift_taylor), lap_moment=int(prm.lap_moment), **vals)
 
 
 drop_stale(__file__, [Path(__file__).parents[1] / "physics" / "kernels.py"])  # see jitcache
@@ -367,6 +369,14 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
     bd = 0.0
     wsum = 0.0
     near_surface = False
+    moment = active and (c.lap_moment == 2 or (c.lap_moment == 1 and ptype[i] == FLUID))
+    m1x = 0.0  # sum_j a_ij r_ij over the Laplacian's (non-dummy) neighbours: the row's first moment
+    m1z = 0.0
+    gx = 0.0  # the corrected gradient of the last step's P (all neighbours, dummies included)
+    gz = 0.0
+    mxx = 0.0
+    mxz = 0.0
+    mzz = 0.0
     rs = max(c.re_n, c.re_lap) * SKIP_MARGIN  # beyond it (the list's skin) every weight is 0: skipped, the same sums
     rs2 = rs * rs
     for k in range(ptr[i], ptr[i + 1]):
@@ -385,6 +395,13 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
         if wn > 0.0:
             du = (vel[j, 0] - vel[i, 0]) * dx + (vel[j, 1] - vel[i, 1]) * dy + (vel[j, 2] - vel[i, 2]) * dz
             div += divergence_term(du, r2, wn, c.d_over_n0)
+            if moment:
+                gq = gradient_coef_diff(p[i], p[j], r2, wn)
+                gx += gq * dx
+                gz += gq * dz
+                mxx += wn * dx * dx / r2
+                mxz += wn * dx * dz / r2
+                mzz += wn * dz * dz / r2
         if ptype[j] == DUMMY:
             if c.void_dirichlet:
                 wsum += laplacian_coef(weight(r, c.re_lap), c.lap_scale)
@@ -392,6 +409,9 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
         a = laplacian_coef(weight(r, c.re_lap), c.lap_scale)
         d += a
         wsum += a
+        if moment:
+            m1x += a * dx
+            m1z += a * dz
         if surf[j] == 0:
             vals[k] = -a
         else:
@@ -406,6 +426,12 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
             kap = 1.0 / (c.sound_speed * c.dt * c.sound_speed * c.dt)
         diag[i] = d + kap
         rhs[i] = -ppe_source(div, n[i], c.n0, c.gamma, c.rho, c.dt) + bd + kap * p[i]
+        if moment:
+            # eq. (5) on a truncated or disordered neighbourhood reads a linear P as
+            # -sum_j a_ij r_ij . grad P (its first moment); with grad P lagged one step (the corrected
+            # gradient of the last P) that term moves to b, so the row is exact for a linear P
+            cxx, cxz, czz = corrective_inverse_2d(mxx / c.n0, mxz / c.n0, mzz / c.n0, c.dim, c.fallback_det)
+            rhs[i] -= m1x * (cxx * gx + cxz * gz) / c.n0 + m1z * (cxz * gx + czz * gz) / c.n0
     else:
         diag[i] = 1.0
         rhs[i] = ps[i]
@@ -579,6 +605,7 @@ def pressure_correct_difference(i, pos, vel, p, ptype, surf, ptr, idx, c, pos_ou
     nfx = 0.0  # F_i of eq. (8), the surface normal (stab_normal < 1)
     nfz = 0.0
     near = surf[i] != 0
+    nsum = 0.0  # n_i at the corrected positions (stab_gate > 0)
     for k in range(ptr[i], ptr[i + 1]):
         j = idx[k]
         dx = pos[j, 0] - pos[i, 0]
@@ -588,6 +615,7 @@ def pressure_correct_difference(i, pos, vel, p, ptype, surf, ptr, idx, c, pos_ou
         w = weight(r, c.re_n)
         if w == 0.0:
             continue
+        nsum += w
         g = gradient_coef_diff(p[i], p[j], r2, w)
         gx += g * dx
         gz += g * dz
@@ -614,6 +642,8 @@ def pressure_correct_difference(i, pos, vel, p, ptype, surf, ptr, idx, c, pos_ou
     if c.gradient >= 2:
         cxx, cxz, czz = corrective_inverse_2d(mxx / n0, mxz / n0, mzz / n0, c.dim, c.fallback_det)
         stab = 2.0 * c.stab_coef * c.d_over_n0 * (p[i] - pmin) if c.gradient == 3 else 0.0
+        if c.stab_gate > 0.0:  # the restoring term only where the particle is crowded, n_i > n0
+            stab *= min(max((nsum / n0 - 1.0) / c.stab_gate, 0.0), 1.0)
         if c.stab_normal != 1.0 and near:  # the restoring term's normal part scaled (0: OPS's projection)
             fm2 = nfx * nfx + nfz * nfz
             if fm2 > 0.0:
@@ -665,7 +695,15 @@ def shift(i, pos, vel, ptype, surf, ptr, idx, c, pos_out, vel_out):
     kept as it is, or with ``c.shift_taylor`` (``mps.shift_velocity = "taylor"``) taken at the new position,
     u_i + (dr_i . grad) u_i, with the corrected gradient of the velocity (1/n0) C_i sum_j (u_j - u_i) (x) r_ij W / r^2
     (Xu, Stansby & Laurence 2009 JCP 228:6703): without it a shift moves a particle across the velocity field
-    and carries its old velocity along, a momentum diffusion of the size of the shift's."""
+    and carries its old velocity along, a momentum diffusion of the size of the shift's.
+
+    With ``c.vel_filter`` = eps > 0 (``mps.vel_filter``) a fluid particle whose neighbours (at re_n) are all fluid and
+    not on the surface also relaxes its velocity's particle-scale deviation, u_i += eps d_i with
+    d_i = <u_j - u_i>_W - G_i <r_ij>_W, <.>_W the W-weighted mean over the neighbours and G_i the corrected gradient of
+    u (issue 11, session 15).  d_i is zero for a linear field, and on a full neighbourhood also for the quadratic part
+    of a harmonic one (a potential flow's, <r r>_W is isotropic there), so a smooth wave loses nothing to it in the
+    interior; near the surface the kernel is truncated and the filter is left out (session 10's version, applied
+    everywhere, damped the wave there)."""
     pos_out[i, 0] = pos[i, 0]
     pos_out[i, 1] = pos[i, 1]
     pos_out[i, 2] = pos[i, 2]
@@ -686,6 +724,12 @@ def shift(i, pos, vel, ptype, surf, ptr, idx, c, pos_out, vel_out):
     gxz = 0.0
     gzx = 0.0
     gzz = 0.0
+    filt = c.vel_filter > 0.0  # the particle-scale velocity filter: only where every neighbour is interior fluid
+    ws = 0.0  # its W-weighted sums: sum W, sum W (u_j - u_i), sum W r_ij
+    wux = 0.0
+    wuz = 0.0
+    wrx = 0.0
+    wrz = 0.0
     for k in range(ptr[i], ptr[i + 1]):
         j = idx[k]
         dx = pos[j, 0] - pos[i, 0]
@@ -699,7 +743,15 @@ def shift(i, pos, vel, ptype, surf, ptr, idx, c, pos_out, vel_out):
             continue
         sx += w * dx / r2
         sz += w * dz / r2
-        if c.shift_taylor:
+        if filt:
+            if ptype[j] != FLUID or surf[j] != 0:
+                filt = False
+            ws += w
+            wux += w * (vel[j, 0] - vel[i, 0])
+            wuz += w * (vel[j, 2] - vel[i, 2])
+            wrx += w * dx
+            wrz += w * dz
+        if c.shift_taylor or c.vel_filter > 0.0:
             q = w / r2
             mxx += q * dx * dx
             mxz += q * dx * dz
@@ -730,6 +782,17 @@ def shift(i, pos, vel, ptype, surf, ptr, idx, c, pos_out, vel_out):
     cap = shift_cap(ddx, ddz, c.l0)
     pos_out[i, 0] = pos[i, 0] + cap * ddx
     pos_out[i, 2] = pos[i, 2] + cap * ddz
+    if filt and near:
+        filt = False
+    if filt and ws > 0.0:
+        n0 = c.n0
+        cxx, cxz, czz = corrective_inverse_2d(mxx / n0, mxz / n0, mzz / n0, c.dim, c.fallback_det)
+        fdudx = (cxx * gxx + cxz * gxz) / n0
+        fdudz = (cxz * gxx + czz * gxz) / n0
+        fdwdx = (cxx * gzx + cxz * gzz) / n0
+        fdwdz = (cxz * gzx + czz * gzz) / n0
+        vel_out[i, 0] += c.vel_filter * (wux - fdudx * wrx - fdudz * wrz) / ws
+        vel_out[i, 2] += c.vel_filter * (wuz - fdwdx * wrx - fdwdz * wrz) / ws
     if c.shift_taylor:
         n0 = c.n0
         cxx, cxz, czz = corrective_inverse_2d(mxx / n0, mxz / n0, mzz / n0, c.dim, c.fallback_det)

@@ -179,3 +179,124 @@ def test_ppe_void_dirichlet_fills_the_missing_neighbours_of_rows_under_the_surfa
     assert np.allclose(diags[0][deep], full, rtol=1e-12) and np.array_equal(diags[0][deep], diags[1][deep])
     with pytest.raises(C.ConfigError, match="mps.ppe_void"):
         resolve_config("standing_wave", [{"mps": {"ppe_void": "robin"}}])
+
+
+def test_ppe_moment_makes_rows_under_the_surface_exact_for_a_linear_pressure():
+    """mps.ppe_moment (issue 11, session 15): eq. (5) on a truncated neighbourhood reads a linear P as
+    -sum_j a_ij r_ij . grad P (its first moment); with grad P taken from the last step's P (the corrected
+    gradient) that term moves to b.  For P = P0 - rho g z on a block under a flat surface (surface
+    particles Dirichlet with their own linear value, so the block's P is exactly linear), the
+    residual A P - b of every unknown row is zero with the option and of the size of rho g l0 without."""
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    pos = _grid(8)
+    top = pos[:, 2] > 7.5 * L0
+    surf = top.astype(np.int8)
+    ptype = np.full(len(pos), FLUID, np.int8)
+    ptr, idx = K.neighbour_list(pos, lc.re_lap)
+    p = 2000.0 - 1000.0 * 9.81 * pos[:, 2] + 300.0 * pos[:, 0]  # a linear field with a horizontal part too
+    res = {}
+    for moment in (0, 1):
+        z = {k: 0.0 for k in B.Consts._fields}
+        z.update(dt=1e-3, rho=1000.0, re_n=lc.re_n, re_lap=lc.re_lap, n0=lc.n0, lap_scale=lc.lap_scale,
+                 d_over_n0=lc.d_over_n0, dim=2.0, l0=L0, fallback_det=B.CORRECTION_FALLBACK_DET, lap_moment=moment)
+        c = B.Consts(**z)
+        diag, vals, rhs = np.empty(len(pos)), np.empty(len(idx)), np.empty(len(pos))
+        ps = np.where(top, p, 0.0)  # the surface particles' Dirichlet values: the linear field itself
+        K.assemble_ppe(pos, np.zeros_like(pos), ptype, surf, np.full(len(pos), lc.n0), ptr, idx, c,
+                       ps, p, diag, vals, rhs)
+        ap = diag * p
+        for i in range(len(pos)):
+            for k in range(ptr[i], ptr[i + 1]):
+                ap[i] += vals[k] * p[idx[k]]
+        res[moment] = ap - rhs
+    inner = ~top & (np.abs(pos[:, 0]) < 4.5 * L0) & (pos[:, 2] > -4.5 * L0)  # unknown rows away from the block's sides
+    under = inner & (pos[:, 2] > 5.5 * L0)  # the two rows under the surface row whose 3.1 l0 reaches the void
+    deep = inner & (np.abs(pos[:, 2]) < 1e-9)
+    scale = lc.lap_scale * lc.n0_lap * 1000.0 * 9.81 * L0  # a row's full diagonal times rho g l0
+    assert np.max(np.abs(res[1][inner])) < 1e-9 * scale
+    assert np.min(np.abs(res[0][under])) > 1e-3 * scale  # without it: 0.006 and 0.19 of it two rows and one row under the surface
+    assert np.max(np.abs(res[0][deep])) < 1e-9 * scale  # a full, symmetric row is exact either way
+    cfg = resolve_config("standing_wave", [{"mps": {"ppe_moment": "all"}}])
+    assert cfg.mps.ppe_moment == "all"
+    with pytest.raises(C.ConfigError, match="mps.ppe_moment"):
+        resolve_config("standing_wave", [{"mps": {"ppe_moment": "linear"}}])
+
+
+def _correct_dv(pos, p, gate, kappa=1.0):
+    """u^{n+1} - u* of the corrected_stab correction (dt = 1e-3, rho = 1000) at every particle."""
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    z = {k: 0.0 for k in B.Consts._fields}
+    z.update(dt=1e-3, rho=1000.0, re_n=lc.re_n, re_lap=lc.re_lap, n0=lc.n0, lap_scale=lc.lap_scale,
+             d_over_n0=lc.d_over_n0, dim=2.0, l0=L0, fallback_det=B.CORRECTION_FALLBACK_DET,
+             gradient=B.GRADIENTS["corrected_stab"], stab_coef=kappa, stab_normal=1.0, stab_gate=gate)
+    ptr, idx = K.neighbour_list(pos, lc.re_lap)
+    vel = np.zeros_like(pos)
+    K.pressure_correct_difference(pos, vel, p, np.full(len(pos), FLUID, np.int8), np.zeros(len(pos), np.int8),
+                                  ptr, idx, B.Consts(**z), np.empty_like(pos), np.empty_like(pos))
+    return vel, lc
+
+
+def test_stab_gate_keeps_the_restoring_term_only_where_a_particle_is_crowded():
+    """mps.stab_gate (issue 11, session 15): corrected_stab's restoring term 2 kappa (P_i - Phat_i) S_i
+    scaled by clip((n_i/n0 - 1)/gate, 0, 1).  A particle pushed 0.2 l0 towards a neighbour (n_i > n0)
+    keeps the whole term; one whose neighbour on one side was taken away (n_i < n0) loses it, and moves
+    as with kappa = 0; the gate off (0) is the term as is."""
+    pos = _grid(6)
+    p = 5000.0 - 1000.0 * 9.81 * pos[:, 2]
+    centre = int(np.argmin(np.abs(pos[:, 0]) + np.abs(pos[:, 2])))
+    crowded = pos.copy()
+    crowded[centre, 0] += 0.2 * L0  # n_i = 1.024 n0
+    v_on, lc = _correct_dv(crowded, p, 0.0)
+    v_gate, _ = _correct_dv(crowded, p, 0.01)
+    v_off, _ = _correct_dv(crowded, p, 0.0, kappa=0.0)
+    assert abs(v_on[centre, 0] - v_off[centre, 0]) > 1e-6  # the term acts here ...
+    assert v_gate[centre, 0] == pytest.approx(v_on[centre, 0], rel=1e-12)  # ... and the gate keeps it (n_i > 1.01 n0)
+    right = int(np.argmin(np.abs(pos[:, 0] - L0) + np.abs(pos[:, 2])))
+    sparse = np.delete(pos, right, axis=0)  # the right neighbour gone: n_i < n0, S_i points left
+    ps = np.delete(p, right)
+    c2 = int(np.argmin(np.abs(sparse[:, 0]) + np.abs(sparse[:, 2])))
+    v_on, _ = _correct_dv(sparse, ps, 0.0)
+    v_gate, _ = _correct_dv(sparse, ps, 0.01)
+    v_off, _ = _correct_dv(sparse, ps, 0.0, kappa=0.0)
+    assert abs(v_on[c2, 0] - v_off[c2, 0]) > 1e-6
+    assert v_gate[c2, 0] == pytest.approx(v_off[c2, 0], rel=1e-12, abs=1e-15)
+    with pytest.raises(C.ConfigError, match="mps.stab_gate"):
+        resolve_config("standing_wave", [{"mps": {"stab_gate": 2.0}}])
+
+
+def _shift_vel(pos, vel, surf, eps):
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    z = {k: 0.0 for k in B.Consts._fields}
+    z.update(dt=1e-3, rho=1000.0, re_n=lc.re_n, re_lap=lc.re_lap, n0=lc.n0, lap_scale=lc.lap_scale,
+             d_over_n0=lc.d_over_n0, dim=2.0, l0=L0, fallback_det=B.CORRECTION_FALLBACK_DET,
+             shift=B.SHIFTS["ops"], shift_coef=0.0, vel_filter=eps)
+    ptr, idx = K.neighbour_list(pos, lc.re_lap)
+    pos_out, vel_out = np.empty_like(pos), np.empty_like(pos)
+    K.shift(pos, vel, np.full(len(pos), FLUID, np.int8), surf, ptr, idx, B.Consts(**z), pos_out, vel_out)
+    return vel_out
+
+
+def test_vel_filter_leaves_a_potential_flow_alone_and_damps_particle_scale_noise():
+    """mps.vel_filter (issue 11, session 15): u_i += eps (<u_j - u_i>_W - G_i <r_ij>_W) for fluid particles whose
+    neighbours are all interior fluid.  Zero for the harmonic quadratic field u = (x^2 - z^2, -2 x z) (a potential
+    flow) on the lattice, so it does not damp a smooth wave there; a checkerboard's particle-scale velocity is
+    relaxed towards its neighbours'; particles with a surface neighbour are left alone."""
+    pos = _grid(8)
+    x, zz = pos[:, 0], pos[:, 2]
+    surf = (zz > 7.5 * L0).astype(np.int8)
+    smooth = np.zeros_like(pos)
+    smooth[:, 0] = (x * x - zz * zz) / L0 * 0.1
+    smooth[:, 2] = -2.0 * x * zz / L0 * 0.1
+    out = _shift_vel(pos, smooth, surf, 0.1)
+    inner = (np.abs(x) < 5.5 * L0) & (np.abs(zz) < 5.5 * L0)
+    assert np.max(np.abs(out[inner] - smooth[inner])) < 1e-12
+    sign = (-1.0) ** (np.rint(x / L0) + np.rint(zz / L0))
+    noisy = smooth.copy()
+    noisy[:, 0] += 1e-3 * sign
+    out = _shift_vel(pos, noisy, surf, 0.1)
+    assert np.all(np.abs(out[inner, 0] - smooth[inner, 0]) < 0.999e-3)  # the checkerboard is relaxed ...
+    assert np.all(np.abs(out[inner, 0] - smooth[inner, 0]) > 0.5e-3)  # ... by a fraction of eps per step
+    near = (zz > 5.5 * L0) & (np.abs(x) < 5.5 * L0)  # within re_n (2.1 l0) of the surface row
+    assert np.array_equal(out[near], noisy[near])
+    with pytest.raises(C.ConfigError, match="mps.vel_filter"):
+        resolve_config("standing_wave", [{"mps": {"vel_filter": 0.02}}])  # the default scheme has no shift stage
