@@ -362,6 +362,11 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
     of pressure builds up over the acoustic time l0/c_s instead of one step, and a row with few
     unknown neighbours (a wall particle just wetted) is held by kappa rather than by its small
     Laplacian (issue 11, session 11: the contact-line force spikes).
+
+    With ``c.lap_moment`` (mps.ppe_moment = "fluid": fluid rows; "all": wall rows too; 2D) the row's first moment
+    m_i = sum_j a_ij r_ij (over the neighbours that enter eq. 5, so non-zero wherever the neighbourhood is truncated or
+    disordered) times the last step's corrected gradient of P goes to b: b_i -= m_i . grad P_i^n, which makes the row
+    exact for a linear P (issue 11, session 15).
     """
     active = ptype[i] != DUMMY and surf[i] == 0
     d = 0.0
@@ -567,7 +572,9 @@ def pressure_correct_difference(i, pos, vel, p, ptype, surf, ptr, idx, c, pos_ou
     * ``corrected_stab`` (3): the corrected gradient plus the repulsive term
       2 kappa D/n0 (P_i - Phat_i) S_i, S_i = sum_j W r_ij / r^2, Phat_i = min(P_i, min_j P_j),
       kappa = ``mps.stab_coef`` (1 by default)
-      (the CMPS idea of Khayyer & Gotoh 2008, as a lattice-restoring term); with ``c.stab_normal`` = s < 1
+      (the CMPS idea of Khayyer & Gotoh 2008, as a lattice-restoring term); with ``c.stab_gate`` = g > 0
+      (``mps.stab_gate``) the term is scaled by clip((n_i/n0 - 1)/g, 0, 1), n_i at these positions: only a crowded
+      particle feels it (issue 11, session 15); with ``c.stab_normal`` = s < 1
       (``mps.stab_normal``) S_i becomes (I - (1 - s) n n) S_i for surface particles and fluid
       particles with a surface neighbour, n = F_i / |F_i| of eq. (8): under the surface S_i is mostly
       the kernel's truncation, and its normal part pushes the top layers outwards with a force that
