@@ -23,9 +23,8 @@ import numpy as np
 
 from mps import config as C
 from mps.outputs import Writer
+from mps.physics.kernels import FLUID, WALL
 from mps.run import Simulation, resolve_config
-
-FLUID, WALL = 0, 1
 
 
 def gap_sample(pos, ptype, surf, x_tank: float, l0: float, side: float = 0.12, zmin: float = -0.12,

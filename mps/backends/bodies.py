@@ -34,7 +34,7 @@ from numba import njit
 
 from .jitcache import drop_stale
 from ..physics.kernels import (
-    DUMMY, FLUID, WALL, central_viscous_coef, collision_impulse, corrective_inverse_2d, divergence_term, gradient_coef,
+    DUMMY, FLUID, WALL, central_viscous_coef, collision_impulse, corrected_apply, corrective_inverse_2d, divergence_term, gradient_coef,
     gradient_coef_diff, fluid_side_term, hydrostatic_extrapolation, is_surface, laplacian_coef, ppe_source, rigid_acceleration,
     shift_cap,
     surface_dirichlet, surface_term, wall_is_dry, weight,
@@ -436,6 +436,7 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
             # -sum_j a_ij r_ij . grad P (its first moment); with grad P lagged one step (the corrected
             # gradient of the last P) that term moves to b, so the row is exact for a linear P
             cxx, cxz, czz = corrective_inverse_2d(mxx / c.n0, mxz / c.n0, mzz / c.n0, c.dim, c.fallback_det)
+            # (m_x (C g)_x + m_z (C g)_z) / n0: kept in this order, the bits of session 15's runs
             rhs[i] -= m1x * (cxx * gx + cxz * gz) / c.n0 + m1z * (cxz * gx + czz * gz) / c.n0
     else:
         diag[i] = 1.0
@@ -657,8 +658,9 @@ def pressure_correct_difference(i, pos, vel, p, ptype, surf, ptr, idx, c, pos_ou
                 sn = (1.0 - c.stab_normal) * (sx * nfx + sz * nfz) / fm2
                 sx -= sn * nfx
                 sz -= sn * nfz
-        ax = (cxx * gx + cxz * gz) / n0 + stab * sx
-        az = (cxz * gx + czz * gz) / n0 + stab * sz
+        dpx, dpz = corrected_apply(cxx, cxz, czz, gx, gz, n0)
+        ax = dpx + stab * sx
+        az = dpz + stab * sz
     else:
         ax = c.d_over_n0 * gx
         az = c.d_over_n0 * gz
@@ -789,29 +791,21 @@ def shift(i, pos, vel, ptype, surf, ptr, idx, c, pos_out, vel_out):
     cap = shift_cap(ddx, ddz, c.l0)
     pos_out[i, 0] = pos[i, 0] + cap * ddx
     pos_out[i, 2] = pos[i, 2] + cap * ddz
-    if filt and near:
-        filt = False
-    if filt and ws > 0.0:
-        n0 = c.n0
-        cxx, cxz, czz = corrective_inverse_2d(mxx / n0, mxz / n0, mzz / n0, c.dim, c.fallback_det)
-        fdudx = (cxx * gxx + cxz * gxz) / n0
-        fdudz = (cxz * gxx + czz * gxz) / n0
-        fdwdx = (cxx * gzx + cxz * gzz) / n0
-        fdwdz = (cxz * gzx + czz * gzz) / n0
-        vel_out[i, 0] += c.vel_filter * (wux - fdudx * wrx - fdudz * wrz) / ws
-        vel_out[i, 2] += c.vel_filter * (wuz - fdwdx * wrx - fdwdz * wrz) / ws
-    if c.shift_taylor:
+    filt = filt and not near and ws > 0.0
+    if c.shift_taylor or filt:
         n0 = c.n0
         cxx, cxz, czz = corrective_inverse_2d(mxx / n0, mxz / n0, mzz / n0, c.dim, c.fallback_det)
         # grad u: (du_a/dx, du_a/dz) = (1/n0) C (g_ax, g_az)
-        dudx = (cxx * gxx + cxz * gxz) / n0
-        dudz = (cxz * gxx + czz * gxz) / n0
-        dwdx = (cxx * gzx + cxz * gzz) / n0
-        dwdz = (cxz * gzx + czz * gzz) / n0
-        sdx = cap * ddx
-        sdz = cap * ddz
-        vel_out[i, 0] = vel[i, 0] + sdx * dudx + sdz * dudz
-        vel_out[i, 2] = vel[i, 2] + sdx * dwdx + sdz * dwdz
+        dudx, dudz = corrected_apply(cxx, cxz, czz, gxx, gxz, n0)
+        dwdx, dwdz = corrected_apply(cxx, cxz, czz, gzx, gzz, n0)
+        if c.shift_taylor:
+            sdx = cap * ddx
+            sdz = cap * ddz
+            vel_out[i, 0] = vel[i, 0] + sdx * dudx + sdz * dudz
+            vel_out[i, 2] = vel[i, 2] + sdx * dwdx + sdz * dwdz
+        if filt:
+            vel_out[i, 0] += c.vel_filter * (wux - dudx * wrx - dudz * wrz) / ws
+            vel_out[i, 2] += c.vel_filter * (wuz - dwdx * wrx - dwdz * wrz) / ws
 
 
 # ----------------------------------------------------------------------------- operators (tests, packing)

@@ -181,6 +181,13 @@ def corrective_inverse_2d(mxx, mxz, mzz, dim, fallback_det):
 
 
 @njit(inline="always", cache=True)
+def corrected_apply(cxx, cxz, czz, gx, gz, n0):
+    """The corrected gradient (1/n0) C_i g from C_i = :func:`corrective_inverse_2d` and the sums
+    g = sum_j (phi_j - phi_i) W r_ij / r^2 (x-z components).  Returns (d phi/dx, d phi/dz)."""
+    return (cxx * gx + cxz * gz) / n0, (cxz * gx + czz * gz) / n0
+
+
+@njit(inline="always", cache=True)
 def shift_cap(dx, dz, l0):
     """Scale factor that caps a shifting displacement (dx, dz) at 0.05 l0 per step."""
     m = (dx * dx + dz * dz) ** 0.5

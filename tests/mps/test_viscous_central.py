@@ -26,6 +26,15 @@ def _grid(m=8):
     return pos
 
 
+def _lab_consts(lc, **kw):
+    """The Consts of a scheme-lab stage on the lattice lc: every switch off (0) unless given in kw; dt = 1 ms, water."""
+    z = {k: 0.0 for k in B.Consts._fields}
+    z.update(dt=1e-3, rho=1000.0, re_n=lc.re_n, re_lap=lc.re_lap, n0=lc.n0, lap_scale=lc.lap_scale,
+             d_over_n0=lc.d_over_n0, dim=2.0, l0=L0, fallback_det=B.CORRECTION_FALLBACK_DET)
+    z.update(kw)
+    return B.Consts(**z)
+
+
 def _visc(pos, vel, central):
     """u* - u of the predict stage with dt = 1 and no gravity: nu <lap u> (both forms)."""
     lc = LatticeConstants.build(2, L0, 2.1, 3.1)
@@ -165,11 +174,9 @@ def test_ppe_void_dirichlet_fills_the_missing_neighbours_of_rows_under_the_surfa
     full = lc.lap_scale * lc.n0_lap
     diags = {}
     for void in (0, 1):
-        z = {k: 0.0 for k in B.Consts._fields}
-        z.update(dt=1e-3, rho=1000.0, re_n=lc.re_n, re_lap=lc.re_lap, n0=lc.n0, lap_scale=lc.lap_scale,
-                 d_over_n0=lc.d_over_n0, dim=2.0, l0=L0, lap_full=full, void_dirichlet=void)
+        c = _lab_consts(lc, lap_full=full, void_dirichlet=void)
         diag, vals, rhs = np.empty(len(pos)), np.empty(len(idx)), np.empty(len(pos))
-        K.assemble_ppe(pos, np.zeros_like(pos), ptype, surf, np.full(len(pos), lc.n0), ptr, idx, B.Consts(**z),
+        K.assemble_ppe(pos, np.zeros_like(pos), ptype, surf, np.full(len(pos), lc.n0), ptr, idx, c,
                        np.zeros(len(pos)), np.zeros(len(pos)), diag, vals, rhs)
         diags[void] = diag
     second = (np.abs(pos[:, 2] - 7 * L0) < 1e-9) & (np.abs(pos[:, 0]) < 4.5 * L0)  # one row under the surface
@@ -196,10 +203,7 @@ def test_ppe_moment_makes_rows_under_the_surface_exact_for_a_linear_pressure():
     p = 2000.0 - 1000.0 * 9.81 * pos[:, 2] + 300.0 * pos[:, 0]  # a linear field with a horizontal part too
     res = {}
     for moment in (0, 1):
-        z = {k: 0.0 for k in B.Consts._fields}
-        z.update(dt=1e-3, rho=1000.0, re_n=lc.re_n, re_lap=lc.re_lap, n0=lc.n0, lap_scale=lc.lap_scale,
-                 d_over_n0=lc.d_over_n0, dim=2.0, l0=L0, fallback_det=B.CORRECTION_FALLBACK_DET, lap_moment=moment)
-        c = B.Consts(**z)
+        c = _lab_consts(lc, lap_moment=moment)
         diag, vals, rhs = np.empty(len(pos)), np.empty(len(idx)), np.empty(len(pos))
         ps = np.where(top, p, 0.0)  # the surface particles' Dirichlet values: the linear field itself
         K.assemble_ppe(pos, np.zeros_like(pos), ptype, surf, np.full(len(pos), lc.n0), ptr, idx, c,
@@ -225,14 +229,11 @@ def test_ppe_moment_makes_rows_under_the_surface_exact_for_a_linear_pressure():
 def _correct_dv(pos, p, gate, kappa=1.0):
     """u^{n+1} - u* of the corrected_stab correction (dt = 1e-3, rho = 1000) at every particle."""
     lc = LatticeConstants.build(2, L0, 2.1, 3.1)
-    z = {k: 0.0 for k in B.Consts._fields}
-    z.update(dt=1e-3, rho=1000.0, re_n=lc.re_n, re_lap=lc.re_lap, n0=lc.n0, lap_scale=lc.lap_scale,
-             d_over_n0=lc.d_over_n0, dim=2.0, l0=L0, fallback_det=B.CORRECTION_FALLBACK_DET,
-             gradient=B.GRADIENTS["corrected_stab"], stab_coef=kappa, stab_normal=1.0, stab_gate=gate)
+    c = _lab_consts(lc, gradient=B.GRADIENTS["corrected_stab"], stab_coef=kappa, stab_normal=1.0, stab_gate=gate)
     ptr, idx = K.neighbour_list(pos, lc.re_lap)
     vel = np.zeros_like(pos)
     K.pressure_correct_difference(pos, vel, p, np.full(len(pos), FLUID, np.int8), np.zeros(len(pos), np.int8),
-                                  ptr, idx, B.Consts(**z), np.empty_like(pos), np.empty_like(pos))
+                                  ptr, idx, c, np.empty_like(pos), np.empty_like(pos))
     return vel, lc
 
 
@@ -266,13 +267,10 @@ def test_stab_gate_keeps_the_restoring_term_only_where_a_particle_is_crowded():
 
 def _shift_vel(pos, vel, surf, eps):
     lc = LatticeConstants.build(2, L0, 2.1, 3.1)
-    z = {k: 0.0 for k in B.Consts._fields}
-    z.update(dt=1e-3, rho=1000.0, re_n=lc.re_n, re_lap=lc.re_lap, n0=lc.n0, lap_scale=lc.lap_scale,
-             d_over_n0=lc.d_over_n0, dim=2.0, l0=L0, fallback_det=B.CORRECTION_FALLBACK_DET,
-             shift=B.SHIFTS["ops"], shift_coef=0.0, vel_filter=eps)
+    c = _lab_consts(lc, shift=B.SHIFTS["ops"], shift_coef=0.0, vel_filter=eps)
     ptr, idx = K.neighbour_list(pos, lc.re_lap)
     pos_out, vel_out = np.empty_like(pos), np.empty_like(pos)
-    K.shift(pos, vel, np.full(len(pos), FLUID, np.int8), surf, ptr, idx, B.Consts(**z), pos_out, vel_out)
+    K.shift(pos, vel, np.full(len(pos), FLUID, np.int8), surf, ptr, idx, c, pos_out, vel_out)
     return vel_out
 
 
