@@ -92,6 +92,9 @@ class MPS:
     #                            nothing, eq. 5 as is) | "dirichlet" (they count as P = 0 neighbours; bodies.ppe_row)
     ppe_moment: str = "none"  # PPE rows' first moment: "none" (eq. 5 as is) | "fluid" | "all" (fluid and wall rows):
     #                           b_i -= sum_j a_ij r_ij . grad P_i^n, so a row is exact for a linear P (2D; bodies.ppe_row)
+    divergence: str = "standard"  # the PPE source's div u*: "standard" (D/n0 sum_j W (u_j - u_i).r_ij / r^2, the paper)
+    #                               | "corrected": (1/n0) sum_j W (u_j - u_i).(C_i r_ij) / r^2 with the gradient's
+    #                               corrective matrix C_i, exact for a linear u on any neighbourhood (2D; bodies.ppe_row)
     viscous: str = "laplacian"  # "laplacian": nu <lap u> of eq. (5) (the paper) | "central": pairwise-central form
     #                             nu visc_scale sum_j ((u_j - u_i).e_ij) e_ij W, which dissipates 2 mu e:e (kernels.central_viscous_coef)
     wall_pressure: str = "solved"  # wall pressure of the force integral and the probes: "solved" (the wall rows of the
@@ -136,6 +139,7 @@ CHOICES = {
     ("mps", "viscous"): ("laplacian", "central"),
     ("mps", "ppe_void"): ("neumann", "dirichlet"),
     ("mps", "ppe_moment"): ("none", "fluid", "all"),
+    ("mps", "divergence"): ("standard", "corrected"),
     ("mps", "wall_pressure"): ("solved", "fluid"),
     ("mps", "shift_scale"): ("constant", "velocity"),
     ("mps", "shift_velocity"): ("keep", "taylor"),
@@ -342,6 +346,8 @@ def validate(cfg: Config) -> None:
     _range(m2.dim == 2 or (m2.gradient == "symmetric" and m2.shift == "none"), "mps.gradient", m2.gradient,
            "'symmetric' with mps.dim = 3 (the scheme-lab gradient and shift options are 2D only for now)")
     _range(m2.dim == 2 or m2.ppe_moment == "none", "mps.ppe_moment", m2.ppe_moment, "'none' with mps.dim = 3 (2D only for now)")
+    _range(m2.dim == 2 or m2.divergence == "standard", "mps.divergence", m2.divergence,
+           "'standard' with mps.dim = 3 (2D only for now)")
     _range(m2.max_estimated_hours >= 0.0, "mps.max_estimated_hours", m2.max_estimated_hours, ">= 0 h (0 = no limit)")
     _range(m2.energy_jump >= 0.0, "mps.energy_jump", m2.energy_jump, ">= 0 (0 = no kinetic-energy check)")
     if ini.kind == "column":

@@ -105,7 +105,7 @@ def step_params(cfg: Config) -> tuple[StepParams, LatticeConstants]:
         viscous_central=int(m.viscous == "central"), visc_scale=lc.central_scale,
         surface_offset=m.surface_offset * m.dx,
         void_dirichlet=int(m.ppe_void == "dirichlet"), lap_full=lc.lap_scale * lc.n0_lap,
-        lap_moment=PPE_MOMENTS[m.ppe_moment],
+        lap_moment=PPE_MOMENTS[m.ppe_moment], div_corrected=int(m.divergence == "corrected"),
         wall_pressure_fluid=int(m.wall_pressure == "fluid"),
         gamma_set=m.gamma, liquid_height=cfg.liquid_height,
     )

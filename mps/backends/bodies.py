@@ -62,7 +62,8 @@ _INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zer
          "viscous_central",  # 1: the pairwise-central viscous form (mps.viscous = "central")
          "void_dirichlet",  # 1: the PPE Laplacian counts missing (void) neighbours as P = 0 (mps.ppe_void)
          "shift_taylor",  # 1: a shifted particle takes the velocity at its new position (mps.shift_velocity)
-         "lap_moment")  # mps.ppe_moment: 0 none, 1 the fluid rows, 2 fluid and wall rows (bodies.ppe_row)
+         "lap_moment",  # mps.ppe_moment: 0 none, 1 the fluid rows, 2 fluid and wall rows (bodies.ppe_row)
+         "div_corrected")  # 1: the PPE source's divergence with the corrective matrix (mps.divergence; bodies.ppe_row)
 #: the run's constants, every stage reads them from here (float64, the integer switches int64)
 Consts = namedtuple("Consts", _FLOATS + _INTS)
 N_FLOAT_CONSTS = len(_FLOATS)
@@ -77,7 +78,8 @@ def consts(prm) -> Consts:
                   gradient=int(prm.gradient_mode), shift=int(prm.shift_mode),
                   free_slip=int(prm.free_slip), shift_velocity=int(prm.shift_velocity),
                   viscous_central=int(prm.viscous_central), void_dirichlet=int(prm.void_dirichlet),
-                  shift_taylor=int(prm.shift_taylor), lap_moment=int(prm.lap_moment), **vals)
+                  shift_taylor=int(prm.shift_taylor), lap_moment=int(prm.lap_moment),
+                  div_corrected=int(prm.div_corrected), **vals)
 
 
 drop_stale(__file__, [Path(__file__).parents[1] / "physics" / "kernels.py"])  # see jitcache
@@ -367,6 +369,12 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
     m_i = sum_j a_ij r_ij (over the neighbours that enter eq. 5, so non-zero wherever the neighbourhood is truncated or
     disordered) times the last step's corrected gradient of P goes to b: b_i -= m_i . grad P_i^n, which makes the row
     exact for a linear P (issue 11, session 15).
+
+    With ``c.div_corrected`` (mps.divergence = "corrected"; 2D) the source's divergence is taken with the gradient's
+    corrective matrix, div_i = (1/n0) sum_j W (u_j - u_i).(C_i r_ij) / r^2 over the same neighbours (dummies included),
+    which is exact for a linear u on any neighbourhood: eq. (7)'s D/n0 form reads a divergence-free linear field
+    u_j - u_i = H r_ij as (D/n0) tr(H M_i) with M_i = sum_j W r_ij (x) r_ij / r^2, not zero where the neighbourhood is
+    truncated (under the surface) or disordered (issue 11, session 16).  On the full lattice the two are equal.
     """
     active = ptype[i] != DUMMY and surf[i] == 0
     d = 0.0
@@ -375,6 +383,11 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
     wsum = 0.0
     near_surface = False
     moment = active and (c.lap_moment == 2 or (c.lap_moment == 1 and ptype[i] == FLUID))
+    cdiv = active and c.div_corrected == 1
+    txx = 0.0  # sum_j W (u_j - u_i)_a (r_ij)_b / r^2: the corrected divergence's sums (c.div_corrected)
+    txz = 0.0
+    tzx = 0.0
+    tzz = 0.0
     m1x = 0.0  # sum_j a_ij r_ij over the Laplacian's (non-dummy) neighbours: the row's first moment
     m1z = 0.0
     gx = 0.0  # the corrected gradient of the last step's P (all neighbours, dummies included)
@@ -404,9 +417,18 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
                 gq = gradient_coef_diff(p[i], p[j], r2, wn)
                 gx += gq * dx
                 gz += gq * dz
+            if moment or cdiv:
                 mxx += wn * dx * dx / r2
                 mxz += wn * dx * dz / r2
                 mzz += wn * dz * dz / r2
+            if cdiv:
+                wr = wn / r2
+                dux = vel[j, 0] - vel[i, 0]
+                duz = vel[j, 2] - vel[i, 2]
+                txx += wr * dux * dx
+                txz += wr * dux * dz
+                tzx += wr * duz * dx
+                tzz += wr * duz * dz
         if ptype[j] == DUMMY:
             if c.void_dirichlet:
                 wsum += laplacian_coef(weight(r, c.re_lap), c.lap_scale)
@@ -430,6 +452,9 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
         if c.sound_speed > 0.0:
             kap = 1.0 / (c.sound_speed * c.dt * c.sound_speed * c.dt)
         diag[i] = d + kap
+        if cdiv:
+            qxx, qxz, qzz = corrective_inverse_2d(mxx / c.n0, mxz / c.n0, mzz / c.n0, c.dim, c.fallback_det)
+            div = (qxx * txx + qxz * (txz + tzx) + qzz * tzz) / c.n0
         rhs[i] = -ppe_source(div, n[i], c.n0, c.gamma, c.rho, c.dt) + bd + kap * p[i]
         if moment:
             # eq. (5) on a truncated or disordered neighbourhood reads a linear P as

@@ -298,3 +298,55 @@ def test_vel_filter_leaves_a_potential_flow_alone_and_damps_particle_scale_noise
     assert np.array_equal(out[near], noisy[near])
     with pytest.raises(C.ConfigError, match="mps.vel_filter"):
         resolve_config("standing_wave", [{"mps": {"vel_filter": 0.02}}])  # the default scheme has no shift stage
+
+
+def _source_rhs(pos, vel, surf, corrected):
+    """b of the PPE rows (gamma = 0, n = n0, no Dirichlet values): -(rho/dt) div u* of each unknown row."""
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    ptype = np.full(len(pos), FLUID, np.int8)
+    ptr, idx = K.neighbour_list(pos, lc.re_lap)
+    c = _lab_consts(lc, div_corrected=int(corrected))
+    diag, vals, rhs = np.empty(len(pos)), np.empty(len(idx)), np.empty(len(pos))
+    K.assemble_ppe(pos, vel, ptype, surf, np.full(len(pos), lc.n0), ptr, idx, c,
+                   np.zeros(len(pos)), np.zeros(len(pos)), diag, vals, rhs)
+    return rhs
+
+
+def test_corrected_divergence_is_exact_for_a_divergence_free_linear_flow_under_a_surface_and_on_a_disordered_packing():
+    """mps.divergence = "corrected" (issue 11, session 16): eq. (7)'s D/n0 divergence reads a divergence-free linear
+    field u_j - u_i = H r_ij, tr H = 0, as (D/n0) tr(H M_i), which is zero only where the neighbourhood is full and
+    centrosymmetric.  Under a flat surface (the rows whose 2.1 l0 reaches the void) and on a jittered packing the
+    standard form gives a source; the corrected one gives none there, and the two agree on the full lattice."""
+    rho_dt = 1000.0 / 1e-3
+    a, b, w = 0.8, 0.3, 0.5  # 1/s: a strain (a, b) and a rotation (w)
+
+    def flow(pos):
+        x, z = pos[:, 0], pos[:, 2]
+        vel = np.zeros_like(pos)
+        vel[:, 0] = a * x + (b + w) * z
+        vel[:, 2] = (b - w) * x - a * z
+        return vel
+
+    pos = _grid(8)
+    top = pos[:, 2] > 7.5 * L0
+    surf = top.astype(np.int8)
+    inner = ~top & (np.abs(pos[:, 0]) < 4.5 * L0) & (pos[:, 2] > -4.5 * L0)
+    under = inner & (pos[:, 2] > 6.5 * L0)  # the row under the surface row
+    deep = inner & (np.abs(pos[:, 2]) < 1e-9)
+    std, cor = (_source_rhs(pos, flow(pos), surf, k) for k in (0, 1))
+    scale = rho_dt * a  # the source of a divergence of the strain's size
+    assert np.min(np.abs(std[under])) > 1e-3 * scale  # the standard form: a source under the surface
+    assert np.max(np.abs(cor[inner])) < 1e-9 * scale
+    assert np.allclose(std[deep], cor[deep], rtol=0, atol=1e-9 * scale)
+    rng = np.random.default_rng(3)
+    jit = pos.copy()
+    jit[:, [0, 2]] += rng.uniform(-0.15, 0.15, (len(pos), 2)) * L0
+    interior = (np.abs(jit[:, 0]) < 4.5 * L0) & (np.abs(jit[:, 2]) < 4.5 * L0)
+    nosurf = np.zeros(len(pos), np.int8)
+    std, cor = (_source_rhs(jit, flow(jit), nosurf, k) for k in (0, 1))
+    assert np.median(np.abs(std[interior])) > 1e-2 * scale
+    assert np.max(np.abs(cor[interior])) < 1e-9 * scale
+    cfg = resolve_config("standing_wave", [{"mps": {"divergence": "corrected"}}])
+    assert cfg.mps.divergence == "corrected"
+    with pytest.raises(C.ConfigError, match="mps.divergence"):
+        resolve_config("standing_wave", [{"mps": {"divergence": "gauss"}}])
