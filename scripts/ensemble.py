@@ -73,7 +73,11 @@ def member(check: str, omega: float, a) -> dict:
 
     if check == "small_amplitude":
         t_end = a.t_end if a.t_end is not None else 4.0
-        out = _last_json(call([PY, str(HERE / "small_amplitude.py"), "--dx", str(a.dx), "--t-end", str(t_end), *sets]))
+        Path(a.out).mkdir(parents=True, exist_ok=True)
+        trace = ["--trace", str(Path(a.out) / f"small-amplitude-omega-{omega:g}.npz")]
+        amp = ["--amplitude", str(a.amplitude)] if a.amplitude is not None else []
+        out = _last_json(call([PY, str(HERE / "small_amplitude.py"), "--dx", str(a.dx), "--t-end", str(t_end), *amp, *trace,
+                               *sets]))
     elif check == "free_decay":
         extra = ["--t-end", str(a.t_end)] if a.t_end is not None else []
         out = _last_json(call([PY, str(HERE / "damping_lab.py"), "cyl", "--dx", str(a.dx), "--no-ledger", *extra, *sets]))
@@ -107,10 +111,11 @@ def main(argv=None):
     ap.add_argument("--dx", type=float, default=0.01)
     ap.add_argument("--t-end", type=float, default=None, help="default: 4 (small_amplitude), 10 (force_noise), the lab's (free_decay)")
     ap.add_argument("--freq", type=float, default=1.2, help="force_noise: sway frequency [Hz]")
+    ap.add_argument("--amplitude", type=float, default=None, help="small_amplitude: sway amplitude [m] (default 1.5 mm)")
     ap.add_argument("--t0", type=float, default=4.0, help="force_noise: window start [s]")
     ap.add_argument("--omegas", default="1.3,1.4,1.5,1.6", help="mps.ssor_omega of the members (0 < omega < 2)")
     ap.add_argument("--jobs", type=int, default=2)
-    ap.add_argument("--out", default="runs/ensemble", help="force_noise: the members' run folders go under it")
+    ap.add_argument("--out", default="runs/ensemble", help="force_noise: the members' run folders go under it; small_amplitude: their force traces (.npz)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--json", default=None, help="also write members and summary to this file")
     a = ap.parse_args(argv)

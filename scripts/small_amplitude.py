@@ -52,22 +52,28 @@ def main(argv=None):
     ap.add_argument("--dx", type=float, default=0.01)
     ap.add_argument("--t-end", type=float, default=4.0)
     ap.add_argument("--set", action="append", default=[])
+    ap.add_argument("--amplitude", type=float, default=A,
+                    help="sway amplitude [m] (default the issue's 1.5 mm; others show how the error scales with the wave)")
+    ap.add_argument("--trace", default="", help="also write t, the raw and low-passed Fx and theory's to this .npz")
     a = ap.parse_args(argv)
+    if not 0.0 < a.amplitude <= 0.05:
+        ap.error(f"--amplitude: 0 < A <= 0.05 m (a linear-theory check), got {a.amplitude}")
+    amp = a.amplitude
     modes = th.cylinder_theory(R, FILL, n_modes=6).modes
     cfg = resolve_config("cylinder_sway_2d", [{"mps": {"dx": a.dx}, "time": {"output_interval": 0.0, "t_end": a.t_end},
-                                               "motion": {"frequency": F, "amplitude": A}}]
+                                               "motion": {"frequency": F, "amplitude": amp}}]
                          + [C.parse_override(s) for s in a.set])
     res = Simulation(cfg).run(None, progress=False)
     t, fx = res.times, res.forces[:, 0]
     span = 0.05 / F
     ts = np.linspace(0.0, span, 2001)
-    fts, jump = th.force_history(modes, ts, A, F, length=L)
+    fts, jump = th.force_history(modes, ts, amp, F, length=L)
     imp = metrics.start_impulse(t, fx, span) / (jump + np.trapezoid(fts, ts)) - 1
     k = t > 0.02
     tk, lp = t[k], metrics.lowpass(t[k], fx[k], 10 * F)
     m = tk > 0.05
-    ft, _ = th.force_history(modes, tk[m], A, F, length=L)
-    out = {"dx": a.dx, "t_end": a.t_end, "set": a.set, "impulse_err": round(float(imp), 4),
+    ft, _ = th.force_history(modes, tk[m], amp, F, length=L)
+    out = {"dx": a.dx, "amplitude": amp, "t_end": a.t_end, "set": a.set, "impulse_err": round(float(imp), 4),
            "l2": round(float(np.linalg.norm(lp[m] - ft) / np.linalg.norm(ft)), 3),
            "corr": round(float(np.corrcoef(lp[m], ft)[0, 1]), 4),
            "peak_lp": round(float(np.max(np.abs(lp[m]))), 2), "peak_theory": round(float(np.max(np.abs(ft))), 2),
@@ -75,8 +81,10 @@ def main(argv=None):
     out["peak_err"] = round(out["peak_lp"] / out["peak_theory"] - 1, 4)
     if a.t_end > 2.0:
         q = tk > 0.3
-        ftq, _ = th.force_history(modes, tk[q], A, F, length=L)
+        ftq, _ = th.force_history(modes, tk[q], amp, F, length=L)
         out["fit"] = {"mps": _fit(tk[q], lp[q]), "theory": _fit(tk[q], ftq)}
+    if a.trace:
+        np.savez(a.trace, t=tk[m], raw=fx[k][m], lowpass=lp[m], theory=ft)
     print(json.dumps(out))
     return 0
 
