@@ -171,6 +171,11 @@ SCHEMES = {
     # force's spikes a third lower, 2-3x fewer PCG iterations, the other checks unmoved (issue 11, session 11)
     "corrected_ops_n05_c40": {"gradient": "corrected_stab", "shift": "ops", "shift_coef": 0.02, "collision": True,
                               "stab_normal": 0.5, "sound_speed": 40.0},
+    # corrected_ops_n05_c40 with the PPE source's divergence corrected as the gradient is (mps.divergence):
+    # the free decay at 10 mm at +0.17 % (was +0.96 %), zeta falling with l0 (0.0045 / 0.0035 / 0.0030 at 20 / 14 /
+    # 10 mm), the small waves' peak -9 % (was -14 %); 2D only; needs the full restoring term (issue 11, sessions 16-17)
+    "corrected_ops_n05_c40_div": {"gradient": "corrected_stab", "shift": "ops", "shift_coef": 0.02, "collision": True,
+                                  "stab_normal": 0.5, "sound_speed": 40.0, "divergence": "corrected"},
 }
 
 

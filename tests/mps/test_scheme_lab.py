@@ -149,6 +149,10 @@ def test_named_schemes_fill_their_keys_and_refuse_contradictions():
     assert (k.mps.gradient, k.mps.stab_coef) == ("corrected_stab", 0.5) and c.mps.stab_coef == 1.0
     a = resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "corrected_ops_n05_c40"}}])
     assert (a.mps.gradient, a.mps.stab_normal, a.mps.sound_speed) == ("corrected_stab", 0.5, 40.0) and c.mps.sound_speed == 0.0
+    v = resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "corrected_ops_n05_c40_div"}}])
+    assert (v.mps.stab_normal, v.mps.sound_speed, v.mps.divergence) == (0.5, 40.0, "corrected") and a.mps.divergence == "standard"
+    with pytest.raises(C.ConfigError, match="with mps.dim = 3"):  # the corrected schemes are 2D only
+        resolve_config("cylinder_sway", [{"mps": {"scheme": "corrected_ops_n05_c40_div"}}])
     p = resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "paper"}}])
     assert (p.mps.gradient, p.mps.shift, p.mps.collision) == ("symmetric", "none", False)
     d = resolve_config("cylinder_sway_2d", [])  # the defaults are the paper_collision set, keyed one by one
