@@ -1,7 +1,8 @@
 """Physics regression of the MPS solver against linear theory, on real coarse runs (2D, l0 = 20 mm).
 
 Each test states what a correct solver must do, for the defaults (the paper's scheme with
-collisions) and for issue 11's best option set (``mps.scheme = "corrected_ops"``).  Where a scheme
+collisions) and for issue 11's best option sets (``corrected_ops``, and ``corrected_ops_n05_c40_div``
+recommended for 2D loads since session 17; corrected_ops' free decay runs only under ``make test-all``).  Where a scheme
 fails today the test is ``xfail(strict=True)`` with the measured numbers in the reason; the day the accuracy work makes one pass, the strict marker turns the pass
 into a failure, and the marker must go.  ``raises=AssertionError``: a crash is not an expected fail.
 """
@@ -48,12 +49,15 @@ def _free_decay(modes, scheme):
 
 PAPER = "paper_collision"  # the defaults
 CANDIDATE = "corrected_ops"  # issue 11's best measured set
+DIVERGENCE = "corrected_ops_n05_c40_div"  # the same with the corrected PPE divergence (sessions 16-17)
 
 
 @pytest.mark.parametrize("scheme", [
     pytest.param(PAPER, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
         "issue 11: the defaults' free decay at l0 = 20 mm measured zeta = 0.078 (VOF 10 mm: 0.006)"))),
-    CANDIDATE,
+    # superseded by DIVERGENCE (the recommended set since session 17); kept for `make test-all`, 100 s each
+    pytest.param(CANDIDATE, marks=pytest.mark.slow),
+    DIVERGENCE,
 ])
 def test_free_decay_damping(modes, scheme):
     """Linear theory has no damping; water's laminar boundary layer gives zeta ~ 0.002 and the VOF
@@ -67,9 +71,10 @@ def test_free_decay_damping(modes, scheme):
     pytest.param(PAPER, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
         "issue 11: the defaults' free decay at l0 = 20 mm measured f = 1.334 Hz (+11.4 % from f1 = 1.1973 Hz; "
         "first four half cycles +4.4 %); VOF 10 mm: -0.6 %"))),
-    pytest.param(CANDIDATE, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+    pytest.param(CANDIDATE, marks=[pytest.mark.slow, pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
         "issue 11: corrected_ops at l0 = 20 mm measured +2.2 % (+0.86 % at 10 mm, +0.58 % at 7 mm: "
-        "docs/accuracy-search.md); the 2 % bound is met from about 14 mm down"))),
+        "docs/accuracy-search.md); the 2 % bound is met from about 14 mm down"))]),
+    DIVERGENCE,  # measured +1.59 % here (four round-off runs +1.19 to +1.85 %; +0.17 % at 10 mm: BENCHMARKS.md)
 ])
 def test_free_decay_frequency(modes, scheme):
     """Pass: the free-decay frequency within 2 % of linear theory's f1 = 1.1973 Hz (the VOF is
@@ -86,6 +91,9 @@ def test_free_decay_frequency(modes, scheme):
     pytest.param(CANDIDATE, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
         "issue 11: corrected_ops at A = 1.5 mm, 1.0 Hz, l0 = 20 mm: start impulse +3.5 %, l2 29 % over "
         "0.05-1 s (correlation 0.98, low-passed peak -15 %)"))),
+    pytest.param(DIVERGENCE, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+        "issue 11: corrected_ops_n05_c40_div at A = 1.5 mm, 1.0 Hz, l0 = 20 mm: start impulse +5.9 %, l2 12.6 % "
+        "over 0.05-1 s (correlation 0.993, low-passed peak +8.7 %)"))),
 ])
 def test_small_amplitude_force_follows_linear_theory(modes, scheme):
     """The same small-amplitude impulsive start as the OpenFOAM physics test (1.0 Hz, A / R = 0.6 %,
