@@ -33,6 +33,8 @@ class Initial:
     relax_step: float = 0.1  # -, shifting coefficient c of the packing, delta r = -c l0^2 grad n / n0
     settle_time: float = 0.0  # s, before t = 0 the liquid rests this long in the still tank with the run's own scheme
     #                           (mps.run.Simulation.settle): the motion then meets a settled liquid, not the raw lattice
+    settle_damping: float = 0.0  # s, relaxation time tau of a velocity damping, v *= exp(-dt / tau) per step, over the
+    #                           first 3/4 of settle_time (the last quarter runs undamped); 0 = none
 
 
 @dataclass(frozen=True)
@@ -368,6 +370,11 @@ def validate(cfg: Config) -> None:
         x0, z0, th0 = cfg.tank_motion.state(0.0)[0], cfg.tank_motion.heave(0.0)[0], cfg.tank_motion.pitch(0.0)[0]
         _range(x0 == 0.0 and z0 == 0.0 and th0 == 0.0, "initial.settle_time", ini.settle_time,
                f"0 unless the tank starts at its reference place (x, z, pitch at t = 0: {x0:g}, {z0:g}, {th0:g})")
+    _range(ini.settle_damping == 0.0 or 0.001 <= ini.settle_damping <= 60.0, "initial.settle_damping",
+           ini.settle_damping, "0 (none) or 0.001 <= tau <= 60 s")
+    if ini.settle_damping > 0:
+        _range(ini.settle_time > 0, "initial.settle_damping", ini.settle_damping,
+               "0 unless initial.settle_time > 0 (it damps the settling only)")
     _range(0.0 < ini.relax_step <= 0.5, "initial.relax_step", ini.relax_step, "0 < c <= 0.5")
     out = cfg.output
     _range(out.force_every >= 1, "output.force_every", out.force_every, ">= 1 step")

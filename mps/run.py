@@ -192,11 +192,23 @@ class Simulation:
         scheme itself runs with the walls held at their t = 0 place, at the fixed rule's step, and the run
         then starts from what it left: positions, velocities (the rest state's own noise) and pressures.  The
         clock and the step counter restart at 0; a checkpoint holds the settled state, so a resume does not
-        settle again."""
+        settle again.
+
+        With ``initial.settle_damping = tau`` the fluid velocities are multiplied by exp(-dt / tau) after
+        each step of the first three quarters of the settling: the lattice's melting and the first mode that
+        the scheme's own noise builds up at rest (0.01 J at 10 mm, an Fx of 1-2.5 N rms) are drained, and the
+        last quarter runs undamped, so the liquid at t = 0 is the scheme's rest state with its noise rebuilt
+        from a low level (BENCHMARKS.md, issue 11, session 18: at rest over 6 s, Fx 0.2-0.5 N rms against
+        0.1-2.6 N, kinetic energy 10 times lower).  A start procedure only: the run itself is not damped."""
         still = dataclasses.replace(self.cfg, motion=C.Motion(kind="sine", amplitude=0.0, frequency=self.cfg.motion.frequency))
         st, t, steps = self.state, 0.0, 0
+        tau = self.cfg.initial.settle_damping  # s; 0 = the settling runs undamped
+        t_damp = 0.75 * duration if tau > 0 else 0.0
         while t < duration - 1e-12:
-            t = advance(self.backend, st, still, t).t
+            t_new = advance(self.backend, st, still, t).t
+            if t_new <= t_damp + 1e-12:
+                self.backend.damp_fluid_velocity(st, math.exp(-(t_new - t) / tau))
+            t = t_new
             steps += 1
         ke = self.backend.kinetic_energy(st) * self.scale  # as diagnostics.csv books it (whole tank)
         host = self.backend.snapshot(st)

@@ -164,6 +164,10 @@ class Backend:
         """Largest fluid particle speed [m/s]."""
         raise NotImplementedError
 
+    def damp_fluid_velocity(self, st, factor: float) -> None:
+        """Multiply every fluid particle's velocity by ``factor`` (initial.settle_damping; not used in a run)."""
+        raise NotImplementedError
+
     def n_surface(self, st) -> int:
         """Number of fluid particles flagged free surface."""
         raise NotImplementedError

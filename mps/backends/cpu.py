@@ -307,6 +307,9 @@ class CPUBackend(Backend):
         v = st.vel[st.fluid]
         return 0.5 * st.prm.rho * st.prm.volume * float(np.sum(v.astype(np.float64) ** 2))
 
+    def damp_fluid_velocity(self, st, factor):
+        st.vel[st.fluid] *= st.vel.dtype.type(factor)
+
     def n_surface(self, st):
         return int(np.count_nonzero(st.surf[st.fluid]))
 

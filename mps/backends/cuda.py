@@ -23,6 +23,7 @@ import numpy as np
 
 from .base import PPE_SOLVERS, Backend, BackendError, DivergenceError, HostParticles, StepParams
 from .bodies import consts
+from ..physics.kernels import FLUID
 
 
 def _first_line(e: BaseException) -> str:
@@ -499,6 +500,12 @@ class CUDABackend(Backend):
 
     def max_fluid_speed(self, st):
         return float(math.sqrt(self._sums(st)[13]))
+
+    def damp_fluid_velocity(self, st, factor):
+        """A host round trip: called only while the liquid settles before t = 0."""
+        v = st.d_vel.copy_to_host()
+        v[st.d_ptype.copy_to_host() == FLUID] *= v.dtype.type(factor)
+        st.d_vel.copy_to_device(v)
 
     def n_surface(self, st) -> int:
         """Number of fluid particles on the free surface (a device reduction; no array copy)."""

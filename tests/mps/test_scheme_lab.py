@@ -285,6 +285,43 @@ def test_settle_time_rests_the_liquid_before_t0_and_refuses_a_moved_start():
         resolve_config("cylinder_sway_2d", [{"initial": {"settle_time": -1.0}}])
 
 
+def test_settle_damping_drains_the_first_three_quarters_only():
+    """initial.settle_damping = tau: after each step of the first 3/4 of the settling the fluid velocities
+    are multiplied by exp(-dt / tau); the last quarter runs undamped.  The liquid's kinetic energy at the
+    end of the damped part is a small fraction of the undamped settling's at the same time (the lattice
+    keeps melting while it is damped, so not zero)."""
+    import math
+    from mps.run import Simulation
+    base = {"mps": {"dx": 0.03}, "time": {"output_interval": 0.0, "t_end": 0.003}}
+    ke = {}
+    for tau in (0.0, 0.02):
+        cfg = resolve_config("cylinder_sway_2d", [base, {"initial": {"settle_time": 0.6, "settle_damping": tau}}])
+        sim = Simulation(cfg, settle=False)
+        seen, orig = [], sim.backend.damp_fluid_velocity
+
+        def spy(st, f, sim=sim, orig=orig, seen=seen):
+            orig(st, f)
+            seen.append((f, sim.backend.kinetic_energy(st)))
+        sim.backend.damp_fluid_velocity = spy
+        info = sim.settle(0.6)
+        n_damped = int(0.75 * 0.6 / cfg.dt + 1e-9)
+        if tau == 0.0:
+            assert seen == [] and info["steps"] == round(0.6 / cfg.dt)
+            # the undamped liquid's energy at 3/4 of the settling, for comparison
+            sim2 = Simulation(cfg, settle=False)
+            ke[0.0] = sim2.settle(0.75 * 0.6)["kinetic_energy_J"]
+        else:
+            assert len(seen) == n_damped < info["steps"]  # the last quarter is not damped
+            assert math.isclose(math.prod(f for f, _ in seen), math.exp(-n_damped * cfg.dt / tau), rel_tol=1e-9)
+            ke[tau] = seen[-1][1] * sim.scale
+            assert info["kinetic_energy_J"] > ke[tau]  # the noise rebuilds once the damping stops
+    assert ke[0.02] < 0.1 * ke[0.0]  # measured: 0.0028 against 0.073 J (26 times lower)
+    with pytest.raises(C.ConfigError, match="initial.settle_damping"):
+        resolve_config("cylinder_sway_2d", [{"initial": {"settle_damping": 0.1}}])  # no settle_time
+    with pytest.raises(C.ConfigError, match="initial.settle_damping"):
+        resolve_config("cylinder_sway_2d", [{"initial": {"settle_time": 1.0, "settle_damping": -0.1}}])
+
+
 def test_shift_velocity_needs_a_shift():
     with pytest.raises(C.ConfigError, match="mps.shift_velocity"):
         resolve_config("cylinder_sway_2d", [{"mps": {"shift_velocity": "taylor"}}])
