@@ -33,6 +33,8 @@ class Initial:
     relax_step: float = 0.1  # -, shifting coefficient c of the packing, delta r = -c l0^2 grad n / n0
     settle_time: float = 0.0  # s, before t = 0 the liquid rests this long in the still tank with the run's own scheme
     #                           (mps.run.Simulation.settle): the motion then meets a settled liquid, not the raw lattice
+    jitter: float = 0.0  # l0, each fluid particle's start moved by a uniform random offset of at most jitter * l0 per
+    #                      axis (seed 0; before the cylinder's packing): a disordered start for initial.settle_time
     settle_damping: float = 0.0  # s, relaxation time tau of a velocity damping, v *= exp(-dt / tau) per step, over the
     #                           first 3/4 of settle_time (the last quarter runs undamped); 0 = none
 
@@ -365,6 +367,7 @@ def validate(cfg: Config) -> None:
     _range(0.0 <= ini.wave_amplitude < 0.5 * cfg.fluid_depth, "initial.wave_amplitude", ini.wave_amplitude,
            f"0 <= a < half the still depth = {0.5 * cfg.fluid_depth:g} m")
     _range(ini.relax_iterations >= 0, "initial.relax_iterations", ini.relax_iterations, ">= 0")
+    _range(0.0 <= ini.jitter <= 0.3, "initial.jitter", ini.jitter, "0 to 0.3 (a fraction of mps.dx)")
     _range(0.0 <= ini.settle_time <= 60.0, "initial.settle_time", ini.settle_time, "0 <= settle_time <= 60 s")
     if ini.settle_time > 0:
         x0, z0, th0 = cfg.tank_motion.state(0.0)[0], cfg.tank_motion.heave(0.0)[0], cfg.tank_motion.pitch(0.0)[0]

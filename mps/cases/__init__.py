@@ -44,6 +44,14 @@ def get_case(name: str) -> Case:
     return REGISTRY[name]
 
 
+def _jitter(p: np.ndarray, amp: float, dim: int) -> np.ndarray:
+    """Each particle moved by a uniform random offset in [-amp, amp] per axis (seed 0: runs repeat); y kept in 2D."""
+    d = np.random.default_rng(0).uniform(-amp, amp, p.shape)
+    if dim == 2:
+        d[:, 1] = 0.0
+    return p + d
+
+
 def _cylinder(cfg: Config) -> geometry.Layout:
     t, m = cfg.tank, cfg.mps
     if t.shape != "cylinder":
@@ -52,18 +60,21 @@ def _cylinder(cfg: Config) -> geometry.Layout:
         lay = geometry.cylinder_2d(t.radius, t.fill, m.dx, m.dummy_layers)
     else:
         lay = geometry.cylinder_3d(t.radius, t.length, t.fill, m.dx, m.dummy_layers)
+    r_max, y_max = t.radius - 0.5 * m.dx, t.length / 2 - 0.5 * m.dx
+
+    def inside(p):
+        r = np.hypot(p[:, 0], p[:, 2])
+        s = np.where(r > r_max, r_max / np.maximum(r, 1e-30), 1.0)
+        p[:, 0] *= s
+        p[:, 2] *= s
+        if m.dim == 3:
+            np.clip(p[:, 1], -y_max, y_max, out=p[:, 1])
+        return p
+
+    if cfg.initial.jitter > 0:
+        lay.fluid = inside(_jitter(lay.fluid, cfg.initial.jitter * m.dx, m.dim))
     if cfg.initial.relax_iterations > 0:
         lc = LatticeConstants.build(m.dim, m.dx, m.re_number, m.re_laplacian)
-        r_max, y_max = t.radius - 0.5 * m.dx, t.length / 2 - 0.5 * m.dx
-
-        def inside(p):
-            r = np.hypot(p[:, 0], p[:, 2])
-            s = np.where(r > r_max, r_max / np.maximum(r, 1e-30), 1.0)
-            p[:, 0] *= s
-            p[:, 2] *= s
-            if m.dim == 3:
-                np.clip(p[:, 1], -y_max, y_max, out=p[:, 1])
-            return p
 
         lay.fluid, lay.relax_stats = relax_fluid(lay.fluid, lay.wall, lc, inside, cfg.initial.relax_iterations,
                                                  cfg.initial.relax_step)
@@ -81,7 +92,16 @@ def _box(cfg: Config) -> geometry.Layout:
         region = ((-W / 2, -W / 2 + ini.column_width), (-L / 2, -L / 2 + cl), (-H / 2, -H / 2 + ini.column_height))
     else:
         region = ((-big, big), (-big, big), (-big, -H / 2 + t.fill * H))
-    return geometry.box(W, H, L, m.dim, m.dx, m.dummy_layers, region)
+    lay = geometry.box(W, H, L, m.dim, m.dx, m.dummy_layers, region)
+    if ini.jitter > 0:  # kept half a spacing inside the walls, as the lattice is
+        f = _jitter(lay.fluid, ini.jitter * m.dx, m.dim)
+        h = 0.5 * m.dx
+        np.clip(f[:, 0], -W / 2 + h, W / 2 - h, out=f[:, 0])
+        np.clip(f[:, 2], -H / 2 + h, H / 2 - h, out=f[:, 2])
+        if m.dim == 3:
+            np.clip(f[:, 1], -L / 2 + h, L / 2 - h, out=f[:, 1])
+        lay.fluid = f
+    return lay
 
 
 _PAPER = {"tank": {"shape": "cylinder", "radius": 0.235, "length": 0.94, "fill": 0.5},

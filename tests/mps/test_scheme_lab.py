@@ -322,6 +322,34 @@ def test_settle_damping_drains_the_first_three_quarters_only():
         resolve_config("cylinder_sway_2d", [{"initial": {"settle_time": 1.0, "settle_damping": -0.1}}])
 
 
+def test_initial_jitter_moves_each_start_within_its_bound():
+    """initial.jitter = j: every fluid particle starts within j l0 per axis of its lattice site (raw lattice,
+    no packing), inside the tank, y untouched in 2D, the same offsets on every build (seed 0); the box keeps
+    them half a spacing inside its walls; the key's range is checked with its name."""
+    from mps.cases import get_case
+    for case, extra in (("cylinder_sway_2d", {}), ("box_sway", {})):
+        raw = {"mps": {"dx": 0.02}, "initial": {"relax_iterations": 0}, **extra}
+        ref = get_case(case).build(resolve_config(case, [raw])).fluid
+        cfg = resolve_config(case, [raw, {"initial": {"relax_iterations": 0, "jitter": 0.2}}])
+        a, b = get_case(case).build(cfg).fluid, get_case(case).build(cfg).fluid
+        assert a.shape == ref.shape and np.array_equal(a, b)
+        d = a - ref
+        # away from the wall (where the cylinder projects a particle back inside) each offset is within j l0
+        away = np.hypot(ref[:, 0], ref[:, 2]) < 0.235 - 0.03 if case == "cylinder_sway_2d" else \
+            np.abs(ref[:, 0]) < cfg.tank.width / 2 - 0.03
+        assert away.sum() > 0.6 * len(ref)
+        assert np.abs(d[away]).max() <= 0.2 * 0.02 + 1e-12 and np.abs(d[away][:, [0, 2]]).max() > 0.15 * 0.02
+        assert np.all(d[:, 1] == 0.0)
+        if case == "cylinder_sway_2d":
+            assert np.hypot(a[:, 0], a[:, 2]).max() <= cfg.tank.radius - 0.5 * 0.02 + 1e-12
+        else:
+            assert np.abs(a[:, 0]).max() <= cfg.tank.width / 2 - 0.01 + 1e-12
+    with pytest.raises(C.ConfigError, match="initial.jitter"):
+        resolve_config("cylinder_sway_2d", [{"initial": {"jitter": 0.5}}])
+    with pytest.raises(C.ConfigError, match="initial.jitter"):
+        resolve_config("cylinder_sway_2d", [{"initial": {"jitter": -0.1}}])
+
+
 def test_shift_velocity_needs_a_shift():
     with pytest.raises(C.ConfigError, match="mps.shift_velocity"):
         resolve_config("cylinder_sway_2d", [{"mps": {"shift_velocity": "taylor"}}])
