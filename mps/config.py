@@ -78,6 +78,10 @@ class MPS:
     stab_coef: float = 1.0  # -, kappa of corrected_stab's restoring term 2 kappa (P_i - Phat_i) S_i
     stab_normal: float = 1.0  # -, corrected_stab near the free surface: the restoring term's part normal to the
     #                           surface is multiplied by this (1 = the term as is; 0 = along the surface only, as OPS)
+    stab_surface: str = "pressure"  # corrected_stab under the free surface (surface particles and those with a surface
+    #                                neighbour): the restoring term 2 kappa (P_i - Phat_i) S_i as is ("pressure") | "gravity":
+    #                                times clip(rho g / |grad P_i|, 0.5, 2), so that its size does not follow the wave's
+    #                                vertical acceleration (issue 11, session 20; bodies.pressure_correct_difference)
     stab_gate: float = 0.0  # -, corrected_stab's restoring term only where a particle is crowded: scaled by
     #                         clip((n_i/n0 - 1)/gate, 0, 1) (0 = everywhere, as is; issue 11, session 15)
     vel_filter: float = 0.0  # -, eps of a particle-scale velocity filter in the shift stage, u_i += eps (<u_j - u_i>_W
@@ -144,6 +148,7 @@ CHOICES = {
     ("mps", "ppe_void"): ("neumann", "dirichlet"),
     ("mps", "ppe_moment"): ("none", "fluid", "all"),
     ("mps", "divergence"): ("standard", "corrected"),
+    ("mps", "stab_surface"): ("pressure", "gravity"),
     ("mps", "wall_pressure"): ("solved", "fluid"),
     ("mps", "shift_scale"): ("constant", "velocity"),
     ("mps", "shift_velocity"): ("keep", "taylor"),
@@ -347,6 +352,8 @@ def validate(cfg: Config) -> None:
            "'keep' unless mps.shift is on (it corrects the shifted particles' velocity)")
     _range(m2.stab_normal == 1.0 or m2.gradient == "corrected_stab", "mps.stab_normal", m2.stab_normal,
            "1 unless mps.gradient = 'corrected_stab' (it shapes that gradient's restoring term)")
+    _range(m2.stab_surface == "pressure" or m2.gradient == "corrected_stab", "mps.stab_surface", m2.stab_surface,
+           "'pressure' unless mps.gradient = 'corrected_stab' (it sizes that gradient's restoring term)")
     if m2.shift_scale == "velocity":
         _range(0.0 <= m2.shift_coef <= 10.0, "mps.shift_coef", m2.shift_coef, "0 <= A <= 10 with mps.shift_scale = 'velocity'")
     else:

@@ -99,6 +99,7 @@ def step_params(cfg: Config) -> tuple[StepParams, LatticeConstants]:
         volume=m.dx ** m.dim, gradient_mode=GRADIENTS[m.gradient], shift_mode=SHIFTS[m.shift],
         shift_coef=m.shift_coef, free_slip=int(m.wall_slip == "free_slip"),
         shift_velocity=int(m.shift_scale == "velocity"), shift_taylor=int(m.shift_velocity == "taylor"), stab_coef=m.stab_coef, stab_normal=m.stab_normal,
+        stab_hydro=int(m.stab_surface == "gravity"),
         stab_gate=m.stab_gate, vel_filter=m.vel_filter,
         sound_speed=m.sound_speed,
         ppe_solver=PPE_SOLVERS[m.ppe_solver], amg_reuse=m.amg_reuse, ssor_omega=m.ssor_omega,

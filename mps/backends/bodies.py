@@ -63,7 +63,8 @@ _INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zer
          "void_dirichlet",  # 1: the PPE Laplacian counts missing (void) neighbours as P = 0 (mps.ppe_void)
          "shift_taylor",  # 1: a shifted particle takes the velocity at its new position (mps.shift_velocity)
          "lap_moment",  # mps.ppe_moment: 0 none, 1 the fluid rows, 2 fluid and wall rows (bodies.ppe_row)
-         "div_corrected")  # 1: the PPE source's divergence with the corrective matrix (mps.divergence; bodies.ppe_row)
+         "div_corrected",  # 1: the PPE source's divergence with the corrective matrix (mps.divergence; bodies.ppe_row)
+         "stab_hydro")  # 1: corrected_stab's restoring term near the surface times rho g / |grad P| (mps.stab_surface = "gravity")
 #: the run's constants, every stage reads them from here (float64, the integer switches int64)
 Consts = namedtuple("Consts", _FLOATS + _INTS)
 N_FLOAT_CONSTS = len(_FLOATS)
@@ -79,7 +80,7 @@ def consts(prm) -> Consts:
                   free_slip=int(prm.free_slip), shift_velocity=int(prm.shift_velocity),
                   viscous_central=int(prm.viscous_central), void_dirichlet=int(prm.void_dirichlet),
                   shift_taylor=int(prm.shift_taylor), lap_moment=int(prm.lap_moment),
-                  div_corrected=int(prm.div_corrected), **vals)
+                  div_corrected=int(prm.div_corrected), stab_hydro=int(prm.stab_hydro), **vals)
 
 
 drop_stale(__file__, [Path(__file__).parents[1] / "physics" / "kernels.py"])  # see jitcache
@@ -597,7 +598,11 @@ def pressure_correct_difference(i, pos, vel, p, ptype, surf, ptr, idx, c, pos_ou
       Duan et al. 2018 IJNME 115:1287), D I where det(D M_i) < ``c.fallback_det``;
     * ``corrected_stab`` (3): the corrected gradient plus the repulsive term
       2 kappa D/n0 (P_i - Phat_i) S_i, S_i = sum_j W r_ij / r^2, Phat_i = min(P_i, min_j P_j),
-      kappa = ``mps.stab_coef`` (1 by default)
+      kappa = ``mps.stab_coef`` (1 by default); with ``c.stab_hydro`` (``mps.stab_surface = "gravity"``) the term
+      is multiplied by clip(rho g / |grad P_i|, 0.5, 2) for the particles under the surface (those of ``stab_normal``):
+      the same at rest, but its size no longer follows the wave's vertical acceleration, whose push on the top rows,
+      stronger under a trough, acts as an extra restoring pressure ~ kappa k l0 (docs/accuracy-search.md, sessions
+      10 and 20)
       (the CMPS idea of Khayyer & Gotoh 2008, as a lattice-restoring term); with ``c.stab_gate`` = g > 0
       (``mps.stab_gate``) the term is scaled by clip((n_i/n0 - 1)/g, 0, 1), n_i at these positions: only a crowded
       particle feels it (issue 11, session 15); with ``c.stab_normal`` = s < 1
@@ -659,7 +664,7 @@ def pressure_correct_difference(i, pos, vel, p, ptype, surf, ptr, idx, c, pos_ou
         sz += w * dz / r2
         if p[j] < pmin:
             pmin = p[j] + 0.0
-        if c.stab_normal != 1.0:
+        if c.stab_normal != 1.0 or c.stab_hydro == 1:
             nfx -= w * dx / r
             nfz -= w * dz / r
             if surf[j] != 0 and ptype[j] == FLUID:
@@ -684,6 +689,12 @@ def pressure_correct_difference(i, pos, vel, p, ptype, surf, ptr, idx, c, pos_ou
                 sx -= sn * nfx
                 sz -= sn * nfz
         dpx, dpz = corrected_apply(cxx, cxz, czz, gx, gz, n0)
+        if c.gradient == 3 and c.stab_hydro == 1 and near:  # the push scaled from the local g_eff = |grad P| / rho to g
+            gp = math.sqrt(dpx * dpx + dpz * dpz)
+            scale = 2.0
+            if gp * 2.0 > c.rho * c.g:
+                scale = max(c.rho * c.g / gp, 0.5)
+            stab *= scale
         ax = dpx + stab * sx
         az = dpz + stab * sz
     else:

@@ -226,6 +226,46 @@ def test_stab_normal_scales_only_the_restoring_terms_normal_part_under_a_flat_su
     assert np.array_equal(a0[deep], a1[deep])
 
 
+def test_stab_surface_gravity_keeps_the_push_at_rest_and_drops_its_dependence_on_the_local_gravity():
+    """mps.stab_surface = "gravity": under a flat surface (regular block, hydrostatic P) |grad P| = rho g, so the
+    restoring term is the "pressure" form's to round-off; with the liquid's vertical acceleration changing the
+    pressure (P = rho (g + a) depth) the "pressure" form's push follows (g + a), the gravity form's stays; deep
+    particles (no surface neighbour) take the pressure form in both."""
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    ax = np.arange(-12, 13) * L0
+    X, Z = np.meshgrid(ax, np.arange(-12, 1) * L0, indexing="ij")  # top row at z = 0
+    pos = np.zeros((X.size, 3))
+    pos[:, 0], pos[:, 2] = X.ravel(), Z.ravel()
+    rho, g = 1000.0, 9.81
+    surf = (pos[:, 2] > -0.5 * L0).astype(np.int8)
+    ptr, idx = K.neighbour_list(pos, lc.re_n)
+    ptype = np.full(len(pos), FLUID, np.int8)
+
+    def accel(hydro, geff):
+        p = -rho * geff * pos[:, 2]
+        vel = np.zeros_like(pos)
+        c = _consts(lc, gradient=3)._replace(stab_coef=1.0, stab_normal=1.0, rho=rho, g=g, stab_hydro=hydro)
+        K.pressure_correct_difference(pos, vel, p, ptype, surf, ptr, idx, c, np.zeros_like(pos), np.zeros_like(pos))
+        return vel  # = -(grad P + push) / rho with dt = 1
+
+    mid = np.abs(pos[:, 0]) <= 6 * L0
+    one_below = mid & np.isclose(pos[:, 2], -L0)
+    deep = mid & (pos[:, 2] < -4.5 * L0) & (pos[:, 2] > -8.5 * L0)
+    assert np.allclose(accel(1, g), accel(0, g), rtol=1e-12, atol=1e-12 * g)  # at rest: the same term
+    geff = 1.3 * g  # the liquid accelerating upwards at 0.3 g
+    push_p = accel(0, geff)[one_below, 2] - geff
+    push_h = accel(1, geff)[one_below, 2] - geff
+    push_rest = accel(0, g)[one_below, 2] - g
+    assert np.all(push_rest > 0.01 * g)
+    assert np.allclose(push_p, 1.3 * push_rest, rtol=1e-9)  # the pressure form follows the local gravity
+    assert np.allclose(push_h, push_rest, rtol=1e-9)  # the hydrostatic form does not
+    assert np.array_equal(accel(1, geff)[deep], accel(0, geff)[deep])
+    with pytest.raises(C.ConfigError, match="mps.stab_surface"):
+        resolve_config("cylinder_sway_2d", [{"mps": {"stab_surface": "gravity"}}])  # needs corrected_stab
+    with pytest.raises(C.ConfigError, match="mps.stab_surface"):
+        resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "corrected_ops", "stab_surface": "geometric"}}])
+
+
 def test_stab_normal_is_range_checked_and_needs_corrected_stab():
     with pytest.raises(C.ConfigError, match="mps.stab_normal"):
         resolve_config("cylinder_sway_2d", [{"mps": {"scheme": "corrected_ops", "stab_normal": 1.5}}])
