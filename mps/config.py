@@ -68,6 +68,7 @@ class MPS:
     amg_reuse: int = 5  # steps, "amg": the hierarchy is rebuilt every amg_reuse solves (1 = every step; make bench-ppe)
     collision: bool = True  # particle collision model (Lee et al. 2011); off = the paper's scheme alone
     collision_distance: float = 0.8  # l0, pairs closer than this collide (0.5 let 1.2 Hz splashes through the wall)
+    collision_wall_distance: float = 0.0  # l0, the same for a fluid particle and a wall or dummy particle (0 = collision_distance)
     collision_restitution: float = 0.2  # -, coefficient of restitution of the collision model
     dtype: str = "float64"  # "float64" | "float32"
     skin: float = 0.3  # l0, extra neighbour-list radius (positions may move this much between lists)
@@ -337,6 +338,8 @@ def validate(cfg: Config) -> None:
     _range(m2.amg_reuse >= 1, "mps.amg_reuse", m2.amg_reuse, ">= 1 step")
     _range(0.0 < m2.ssor_omega < 2.0, "mps.ssor_omega", m2.ssor_omega, "0 < omega < 2 (SSOR is a positive preconditioner only there)")
     _range(0.0 < m2.collision_distance < 1.0, "mps.collision_distance", m2.collision_distance, "0 < d < 1 (l0)")
+    _range(0.0 <= m2.collision_wall_distance < 1.0, "mps.collision_wall_distance", m2.collision_wall_distance,
+           "0 (= mps.collision_distance) or 0 < d < 1 (l0)")
     _range(0.0 <= m2.collision_restitution <= 1.0, "mps.collision_restitution", m2.collision_restitution, "0 <= e <= 1")
     _range(0.0 <= m2.skin <= 1.0, "mps.skin", m2.skin, "0 <= skin <= 1 (l0)")
     _range(0.0 <= m2.surface_offset <= 1.0, "mps.surface_offset", m2.surface_offset, "0 <= offset <= 1 (l0)")

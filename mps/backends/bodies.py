@@ -51,7 +51,7 @@ CORRECTION_FALLBACK_DET = 0.3
 SKIP_MARGIN = 1.0 + 1e-9
 
 _FLOATS = ("dt", "rho", "nu", "g", "re_n", "re_lap", "n0", "lap_scale", "d_over_n0", "fmag0",
-           "alpha", "beta", "delta", "beta_wall", "gamma", "coll_d2", "restitution",
+           "alpha", "beta", "delta", "beta_wall", "gamma", "coll_d2", "coll_wall_d2", "restitution",
            "dim", "l0", "shift_coef", "fallback_det", "stab_coef", "visc_scale", "surface_offset", "lap_full",
            "stab_normal", "sound_speed", "stab_gate", "vel_filter")
 _INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zero
@@ -73,8 +73,9 @@ N_INT_CONSTS = len(_INTS)
 
 def consts(prm) -> Consts:
     """The :class:`Consts` of a :class:`mps.backends.base.StepParams` (floats as Python floats = float64)."""
-    vals = {k: float(getattr(prm, k)) for k in _FLOATS if k not in ("coll_d2", "fallback_det")}
-    return Consts(coll_d2=float(prm.collision_dist) * float(prm.collision_dist),
+    vals = {k: float(getattr(prm, k)) for k in _FLOATS if k not in ("coll_d2", "coll_wall_d2", "fallback_det")}
+    cw = float(prm.collision_wall_dist) if prm.collision_wall_dist > 0 else float(prm.collision_dist)
+    return Consts(coll_d2=float(prm.collision_dist) * float(prm.collision_dist), coll_wall_d2=cw * cw,
                   fallback_det=CORRECTION_FALLBACK_DET, dummy_mode=int(prm.dummy_mode),
                   gradient=int(prm.gradient_mode), shift=int(prm.shift_mode),
                   free_slip=int(prm.free_slip), shift_velocity=int(prm.shift_velocity),
@@ -186,7 +187,7 @@ def predict(i, pos, vel, ptype, ptr, idx, c, gx, gy, gz, vel_out, fvisc):
 @body
 def collide(i, pos, vel, ptype, ptr, idx, c, vel_out, dv_wall):
     """Collision model (Lee et al. 2011): approaching pairs closer than the collision distance
-    exchange momentum along their normal.  Fluid-fluid pairs share it (equal masses), walls take it
+    (``mps.collision_distance``; fluid-wall pairs ``mps.collision_wall_distance``) exchange momentum along their normal.  Fluid-fluid pairs share it (equal masses), walls take it
     all; ``dv_wall[i]`` is the velocity change of fluid particle i due to wall particles (its
     reaction loads the tank)."""
     ux = vel[i, 0] + 0.0
@@ -202,7 +203,7 @@ def collide(i, pos, vel, ptype, ptr, idx, c, vel_out, dv_wall):
             dy = pos[j, 1] - pos[i, 1]
             dz = pos[j, 2] - pos[i, 2]
             r2 = dx * dx + dy * dy + dz * dz
-            if r2 >= c.coll_d2 or r2 == 0.0:
+            if r2 >= (c.coll_d2 if ptype[j] == FLUID else c.coll_wall_d2) or r2 == 0.0:
                 continue
             r = math.sqrt(r2)
             ex = dx / r

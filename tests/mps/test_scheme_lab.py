@@ -390,6 +390,39 @@ def test_initial_jitter_moves_each_start_within_its_bound():
         resolve_config("cylinder_sway_2d", [{"initial": {"jitter": -0.1}}])
 
 
+def test_collision_wall_distance_sets_the_fluid_wall_pairs_threshold_only():
+    """mps.collision_wall_distance: a fluid particle approaching a wall particle collides when closer than that
+    distance (0 = mps.collision_distance), a fluid-fluid pair at the fluid distance; the wall takes the whole
+    approach (restitution e: the approach speed becomes -e times itself), and the range is checked with the key."""
+    from mps.physics.kernels import WALL
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    # a fluid pair at 0.85 l0, approaching at 1 m/s: collides with the fluid distance 0.9, not with 0.8, whatever the wall's
+    pf = np.array([[0.0, 0.0, 0.0], [0.85 * L0, 0.0, 0.0]])
+    vf = np.array([[0.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
+    pf_ptr, pf_idx = K.neighbour_list(pf, lc.re_n)
+    for d_fluid, d_wall, hit in ((0.9, 0.8, True), (0.8, 0.9, False)):
+        c = _consts(lc)._replace(coll_d2=(d_fluid * L0) ** 2, coll_wall_d2=(d_wall * L0) ** 2, restitution=0.2)
+        out, dvw = np.zeros_like(vf), np.zeros_like(vf)
+        K.collide(pf, vf, np.array([FLUID, FLUID], np.int8), pf_ptr, pf_idx, c, out, dvw)
+        assert (out[0, 0] < -0.1) == hit and np.all(dvw == 0.0)
+    # a fluid particle moving at 1 m/s towards a wall particle 0.85 l0 away: the wall's distance decides
+    pw = np.array([[0.0, 0.0, 0.0], [-0.85 * L0, 0.0, 0.0]])
+    vw = np.array([[-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    pw_ptr, pw_idx = K.neighbour_list(pw, lc.re_n)
+    for d_fluid, d_wall, hit in ((0.9, 0.8, False), (0.8, 0.9, True)):
+        c = _consts(lc)._replace(coll_d2=(d_fluid * L0) ** 2, coll_wall_d2=(d_wall * L0) ** 2, restitution=0.2)
+        out, dvw = np.zeros_like(vw), np.zeros_like(vw)
+        K.collide(pw, vw, np.array([FLUID, WALL], np.int8), pw_ptr, pw_idx, c, out, dvw)
+        assert np.isclose(out[0, 0], 0.2 if hit else -1.0), (d_fluid, d_wall, out[0])
+    cfg = resolve_config("cylinder_sway_2d", [{"mps": {"collision_distance": 0.9}}])
+    from mps.step import step_params
+    assert B.consts(step_params(cfg)[0]).coll_wall_d2 == pytest.approx((0.9 * cfg.mps.dx) ** 2, rel=1e-12)  # 0: the fluid's
+    cfg = resolve_config("cylinder_sway_2d", [{"mps": {"collision_distance": 0.9, "collision_wall_distance": 0.8}}])
+    assert B.consts(step_params(cfg)[0]).coll_wall_d2 == pytest.approx((0.8 * cfg.mps.dx) ** 2, rel=1e-12)
+    with pytest.raises(C.ConfigError, match="mps.collision_wall_distance"):
+        resolve_config("cylinder_sway_2d", [{"mps": {"collision_wall_distance": 1.2}}])
+
+
 def test_shift_velocity_needs_a_shift():
     with pytest.raises(C.ConfigError, match="mps.shift_velocity"):
         resolve_config("cylinder_sway_2d", [{"mps": {"shift_velocity": "taylor"}}])
