@@ -186,6 +186,11 @@ SCHEMES = {
     # 10 mm), the small waves' peak -9 % (was -14 %); 2D only; needs the full restoring term (issue 11, sessions 16-17)
     "corrected_ops_n05_c40_div": {"gradient": "corrected_stab", "shift": "ops", "shift_coef": 0.02, "collision": True,
                                   "stab_normal": 0.5, "sound_speed": 40.0, "divergence": "corrected"},
+    # the corrected gradient without a restoring term, the lattice held by collisions of fluid pairs closer than 0.9 l0
+    # (fluid-wall pairs 0.8 l0), OPS 0.02, c = 40: the small waves' stiffness gone (standing wave +0.1-0.3 %, was +3 %;
+    # A = 1.5 mm peak -4.3 % over nine members at 10 mm), the large free decay +1.1 % at 10 mm; 2D (issue 11, session 20)
+    "corrected_ops_c40_coll09": {"gradient": "corrected", "shift": "ops", "shift_coef": 0.02, "collision": True,
+                                 "collision_distance": 0.9, "collision_wall_distance": 0.8, "sound_speed": 40.0},
 }
 
 

@@ -112,3 +112,36 @@ def test_small_amplitude_force_follows_linear_theory(modes, scheme):
     ft, _ = th.force_history(modes, t[k][m], A, f, length=L)
     l2 = np.linalg.norm(lp[m] - ft) / np.linalg.norm(ft)
     assert abs(imp) < 0.03 and l2 < 0.05, (imp, l2)
+
+
+COLLISIONS = "corrected_ops_c40_coll09"  # no restoring term, the lattice held by collisions (session 20)
+
+
+def _damping_lab():
+    import importlib.util
+    from pathlib import Path
+    spec = importlib.util.spec_from_file_location("damping_lab", Path(__file__).parents[2] / "scripts" / "damping_lab.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.mark.parametrize("scheme", [
+    COLLISIONS,
+    pytest.param(DIVERGENCE, marks=[pytest.mark.slow, pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+        "issue 11: the restoring term's elasticity; measured +2.97 % (+3.45 % at ssor_omega 1.4), BENCHMARKS.md, "
+        "session 20"))]),
+])
+def test_standing_wave_frequency_after_a_settle(scheme, capsys):
+    """`scripts/damping_lab.py wave --hl0 25 --amp 0.05 --t-end 4 --settle 3` (the liquid settled for 3 s at rest,
+    then given the first mode's linear velocity at the settled positions; about 30 s of wall): the frequency of
+    the wave within 1 % of omega^2 = g k tanh(k h).  corrected_stab's restoring term stores the packing's strain
+    elastically and makes the wave 3 % stiff; the collision-held set measures +0.30 % (+0.07 % at omega 1.4).
+    From the raw square lattice the same set is at +1.5-1.9 %: a settled packing is softer than the lattice."""
+    import json
+    assert _damping_lab().main(["wave", "--hl0", "25", "--amp", "0.05", "--t-end", "4", "--no-ledger", "--settle", "3",
+                                "--set", f"mps.scheme={scheme}"]) == 0
+    info = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert info["status"] == "completed"
+    assert abs(info["f_err"]) < 0.01 and abs(info["early_err"]) < 0.01, info
+    assert 0.5 < info["KE_end_over_KE0"] < 1.05  # neither gaining energy nor losing most of it in 4 s
