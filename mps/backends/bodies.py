@@ -188,8 +188,8 @@ def predict(i, pos, vel, ptype, ptr, idx, c, gx, gy, gz, vel_out, fvisc):
 def collide(i, pos, vel, ptype, ptr, idx, c, vel_out, dv_wall):
     """Collision model (Lee et al. 2011): approaching pairs closer than the collision distance
     (``mps.collision_distance``; fluid-wall pairs ``mps.collision_wall_distance``) exchange momentum
-    along their normal.  Fluid-fluid pairs share it (equal masses), walls take it all; ``dv_wall[i]`` is the velocity change of fluid particle i due to wall particles (its
-    reaction loads the tank)."""
+    along their normal.  Fluid-fluid pairs share it (equal masses), walls take it all; ``dv_wall[i]``
+    is the velocity change of fluid particle i due to wall particles (its reaction loads the tank)."""
     ux = vel[i, 0] + 0.0
     uy = vel[i, 1] + 0.0
     uz = vel[i, 2] + 0.0
