@@ -55,8 +55,8 @@ class StepParams:
     shift_coef: float = 0.0  # mps.shift_coef: A of dr = -A l0^2 S_i
     stab_coef: float = 1.0  # mps.stab_coef: kappa of corrected_stab's restoring term
     stab_normal: float = 1.0  # mps.stab_normal: factor of the restoring term's normal part near the surface
-    collision_wall_dist: float = 0.0  # m, fluid-wall pairs' collision distance (0 = collision_dist)
-    stab_hydro: int = 0  # mps.stab_surface: 1 = "gravity", the restoring term near the surface scaled by rho g / |grad P|
+    collision_wall_dist: float = 0.0  # m, fluid-wall pairs' collision distance (0 = collision_dist; bodies.consts)
+    stab_gravity: int = 0  # mps.stab_surface: 1 = "gravity", the restoring term near the surface scaled by rho g / |grad P|
     stab_gate: float = 0.0  # mps.stab_gate: > 0 scales the restoring term by clip((n_i/n0 - 1)/gate, 0, 1)
     vel_filter: float = 0.0  # mps.vel_filter: eps of the interior particle-scale velocity filter (bodies.shift)
     sound_speed: float = 0.0  # mps.sound_speed: m/s, the PPE's acoustic term 1/(c dt)^2 (0 = incompressible)

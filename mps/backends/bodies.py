@@ -64,7 +64,7 @@ _INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zer
          "shift_taylor",  # 1: a shifted particle takes the velocity at its new position (mps.shift_velocity)
          "lap_moment",  # mps.ppe_moment: 0 none, 1 the fluid rows, 2 fluid and wall rows (bodies.ppe_row)
          "div_corrected",  # 1: the PPE source's divergence with the corrective matrix (mps.divergence; bodies.ppe_row)
-         "stab_hydro")  # 1: corrected_stab's restoring term near the surface times rho g / |grad P| (mps.stab_surface = "gravity")
+         "stab_gravity")  # 1: corrected_stab's restoring term near the surface times rho g / |grad P| (mps.stab_surface = "gravity")
 #: the run's constants, every stage reads them from here (float64, the integer switches int64)
 Consts = namedtuple("Consts", _FLOATS + _INTS)
 N_FLOAT_CONSTS = len(_FLOATS)
@@ -81,7 +81,7 @@ def consts(prm) -> Consts:
                   free_slip=int(prm.free_slip), shift_velocity=int(prm.shift_velocity),
                   viscous_central=int(prm.viscous_central), void_dirichlet=int(prm.void_dirichlet),
                   shift_taylor=int(prm.shift_taylor), lap_moment=int(prm.lap_moment),
-                  div_corrected=int(prm.div_corrected), stab_hydro=int(prm.stab_hydro), **vals)
+                  div_corrected=int(prm.div_corrected), stab_gravity=int(prm.stab_gravity), **vals)
 
 
 drop_stale(__file__, [Path(__file__).parents[1] / "physics" / "kernels.py"])  # see jitcache
@@ -599,7 +599,7 @@ def pressure_correct_difference(i, pos, vel, p, ptype, surf, ptr, idx, c, pos_ou
       Duan et al. 2018 IJNME 115:1287), D I where det(D M_i) < ``c.fallback_det``;
     * ``corrected_stab`` (3): the corrected gradient plus the repulsive term
       2 kappa D/n0 (P_i - Phat_i) S_i, S_i = sum_j W r_ij / r^2, Phat_i = min(P_i, min_j P_j),
-      kappa = ``mps.stab_coef`` (1 by default); with ``c.stab_hydro`` (``mps.stab_surface = "gravity"``) the term
+      kappa = ``mps.stab_coef`` (1 by default); with ``c.stab_gravity`` (``mps.stab_surface = "gravity"``) the term
       is multiplied by clip(rho g / |grad P_i|, 0.5, 2) for the particles under the surface (those of ``stab_normal``):
       the same at rest, but its size no longer follows the wave's vertical acceleration, whose push on the top rows,
       stronger under a trough, acts as an extra restoring pressure ~ kappa k l0 (docs/accuracy-search.md, sessions
@@ -665,7 +665,7 @@ def pressure_correct_difference(i, pos, vel, p, ptype, surf, ptr, idx, c, pos_ou
         sz += w * dz / r2
         if p[j] < pmin:
             pmin = p[j] + 0.0
-        if c.stab_normal != 1.0 or c.stab_hydro == 1:
+        if c.stab_normal != 1.0 or c.stab_gravity == 1:
             nfx -= w * dx / r
             nfz -= w * dz / r
             if surf[j] != 0 and ptype[j] == FLUID:
@@ -690,7 +690,7 @@ def pressure_correct_difference(i, pos, vel, p, ptype, surf, ptr, idx, c, pos_ou
                 sx -= sn * nfx
                 sz -= sn * nfz
         dpx, dpz = corrected_apply(cxx, cxz, czz, gx, gz, n0)
-        if c.gradient == 3 and c.stab_hydro == 1 and near:  # the push scaled from the local g_eff = |grad P| / rho to g
+        if c.gradient == 3 and c.stab_gravity == 1 and near:  # the push scaled from the local g_eff = |grad P| / rho to g
             gp = math.sqrt(dpx * dpx + dpz * dpz)
             scale = 2.0
             if gp * 2.0 > c.rho * c.g:

@@ -188,21 +188,26 @@ def test_velocity_scaled_shift_is_still_at_rest_and_the_constant_one_at_speed():
     assert np.allclose(out, ref, rtol=0, atol=1e-15)
 
 
+def _flat_block():
+    """A regular 25 x 13 block of fluid with its top row (z = 0) flagged as surface: lattice constants, positions,
+    surface flags, neighbour list, types, rho and g."""
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    ax = np.arange(-12, 13) * L0
+    X, Z = np.meshgrid(ax, np.arange(-12, 1) * L0, indexing="ij")
+    pos = np.zeros((X.size, 3))
+    pos[:, 0], pos[:, 2] = X.ravel(), Z.ravel()
+    surf = (pos[:, 2] > -0.5 * L0).astype(np.int8)
+    ptr, idx = K.neighbour_list(pos, lc.re_n)
+    return lc, pos, surf, ptr, idx, np.full(len(pos), FLUID, np.int8), 1000.0, 9.81
+
+
 def test_stab_normal_scales_only_the_restoring_terms_normal_part_under_a_flat_surface():
     """corrected_stab's restoring term 2 kappa D/n0 (P_i - Phat_i) S_i under a flat free surface (a
     regular block, top row flagged as surface, P hydrostatic): there S_i is the kernel's truncation and
     points into the liquid.  mps.stab_normal scales its part along the surface normal n = F/|F|
     (eq. 8), for surface particles and those with a surface neighbour only; deeper particles keep it."""
-    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
-    ax = np.arange(-12, 13) * L0
-    X, Z = np.meshgrid(ax, np.arange(-12, 1) * L0, indexing="ij")  # top row at z = 0
-    pos = np.zeros((X.size, 3))
-    pos[:, 0], pos[:, 2] = X.ravel(), Z.ravel()
-    rho, g = 1000.0, 9.81
+    lc, pos, surf, ptr, idx, ptype, rho, g = _flat_block()
     p = -rho * g * pos[:, 2]
-    surf = (pos[:, 2] > -0.5 * L0).astype(np.int8)
-    ptr, idx = K.neighbour_list(pos, lc.re_n)
-    ptype = np.full(len(pos), FLUID, np.int8)
 
     def accel(stab_normal):
         vel = np.zeros_like(pos)
@@ -231,20 +236,12 @@ def test_stab_surface_gravity_keeps_the_push_at_rest_and_drops_its_dependence_on
     restoring term is the "pressure" form's to round-off; with the liquid's vertical acceleration changing the
     pressure (P = rho (g + a) depth) the "pressure" form's push follows (g + a), the gravity form's stays; deep
     particles (no surface neighbour) take the pressure form in both."""
-    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
-    ax = np.arange(-12, 13) * L0
-    X, Z = np.meshgrid(ax, np.arange(-12, 1) * L0, indexing="ij")  # top row at z = 0
-    pos = np.zeros((X.size, 3))
-    pos[:, 0], pos[:, 2] = X.ravel(), Z.ravel()
-    rho, g = 1000.0, 9.81
-    surf = (pos[:, 2] > -0.5 * L0).astype(np.int8)
-    ptr, idx = K.neighbour_list(pos, lc.re_n)
-    ptype = np.full(len(pos), FLUID, np.int8)
+    lc, pos, surf, ptr, idx, ptype, rho, g = _flat_block()
 
     def accel(hydro, geff):
         p = -rho * geff * pos[:, 2]
         vel = np.zeros_like(pos)
-        c = _consts(lc, gradient=3)._replace(stab_coef=1.0, stab_normal=1.0, rho=rho, g=g, stab_hydro=hydro)
+        c = _consts(lc, gradient=3)._replace(stab_coef=1.0, stab_normal=1.0, rho=rho, g=g, stab_gravity=hydro)
         K.pressure_correct_difference(pos, vel, p, ptype, surf, ptr, idx, c, np.zeros_like(pos), np.zeros_like(pos))
         return vel  # = -(grad P + push) / rho with dt = 1
 
