@@ -90,6 +90,10 @@ class MPS:
     sound_speed: float = 0.0  # m/s, a slightly compressible projection: (P^{n+1} - P^n)/(rho c^2 dt) = -div u^{n+1}
     #                           adds 1/(c dt)^2 P^{n+1} to the PPE's left side and 1/(c dt)^2 P^n to its right (bodies.ppe_row);
     #                           0 = incompressible (the paper)
+    pressure_floor: float = 0.0  # Pa (<= 0), the lowest pressure a fluid or wall particle keeps after the PPE solve:
+    #                              0 = negative pressures set to 0 (the paper); P is gauge, so down to -1e5 is physical
+    #                              (dummies stay >= 0; measured: any floor below 0 makes the standing wave gain energy,
+    #                              issue 11, session 21; bodies.finish_surface)
     shift_velocity: str = "keep"  # "keep": a shifted particle keeps its velocity | "taylor": u_i += (dr_i . grad) u_i,
     #                               the velocity at the new position (Xu, Stansby & Laurence 2009; bodies.shift)
     shift_scale: str = "constant"  # "constant" (A l0^2 every step) | "velocity" (A l0 |u| dt: no shift where still)
@@ -191,6 +195,13 @@ SCHEMES = {
     # A = 1.5 mm peak -4.3 % over nine members at 10 mm), the large free decay +1.1 % at 10 mm; 2D (issue 11, session 20)
     "corrected_ops_c40_coll09": {"gradient": "corrected", "shift": "ops", "shift_coef": 0.02, "collision": True,
                                  "collision_distance": 0.9, "collision_wall_distance": 0.8, "sound_speed": 40.0},
+    # corrected_ops_n05_c40_div with its restoring term at 0.3 and the lattice held by collisions below 0.9 l0 (walls
+    # 0.8 l0): the free decay of the div set (+0.03-0.32 % at 10 mm, zeta 0.0025-0.0033) and the settled standing wave
+    # within 0.7 % (div +3 %); A = 1.5 mm peak -4.0 % over nine members at 10 mm after a damped settle; 2D (session 21)
+    "corrected_ops_n05_k03_c40_div_coll09": {"gradient": "corrected_stab", "shift": "ops", "shift_coef": 0.02,
+                                             "collision": True, "stab_normal": 0.5, "stab_coef": 0.3,
+                                             "sound_speed": 40.0, "divergence": "corrected",
+                                             "collision_distance": 0.9, "collision_wall_distance": 0.8},
 }
 
 
@@ -356,6 +367,8 @@ def validate(cfg: Config) -> None:
            "0 unless mps.shift is on (the filter runs in the shift stage)")
     _range(m2.sound_speed == 0.0 or 1.0 <= m2.sound_speed <= 1500.0, "mps.sound_speed", m2.sound_speed,
            "0 (incompressible) or 1 <= c <= 1500 m/s")
+    _range(-1.0e5 <= m2.pressure_floor <= 0.0, "mps.pressure_floor", m2.pressure_floor,
+           "-1e5 <= floor <= 0 Pa (gauge; 0 = the paper's clamp of negative pressures)")
     _range(m2.shift_velocity == "keep" or m2.shift != "none", "mps.shift_velocity", m2.shift_velocity,
            "'keep' unless mps.shift is on (it corrects the shifted particles' velocity)")
     _range(m2.stab_normal == 1.0 or m2.gradient == "corrected_stab", "mps.stab_normal", m2.stab_normal,

@@ -102,7 +102,7 @@ def step_params(cfg: Config) -> tuple[StepParams, LatticeConstants]:
         shift_velocity=int(m.shift_scale == "velocity"), shift_taylor=int(m.shift_velocity == "taylor"), stab_coef=m.stab_coef, stab_normal=m.stab_normal,
         stab_gravity=int(m.stab_surface == "gravity"),
         stab_gate=m.stab_gate, vel_filter=m.vel_filter,
-        sound_speed=m.sound_speed,
+        sound_speed=m.sound_speed, p_floor=m.pressure_floor,
         ppe_solver=PPE_SOLVERS[m.ppe_solver], amg_reuse=m.amg_reuse, ssor_omega=m.ssor_omega,
         viscous_central=int(m.viscous == "central"), visc_scale=lc.central_scale,
         surface_offset=m.surface_offset * m.dx,

@@ -59,6 +59,7 @@ class StepParams:
     stab_gravity: int = 0  # mps.stab_surface: 1 = "gravity", the restoring term near the surface scaled by rho g / |grad P|
     stab_gate: float = 0.0  # mps.stab_gate: > 0 scales the restoring term by clip((n_i/n0 - 1)/gate, 0, 1)
     vel_filter: float = 0.0  # mps.vel_filter: eps of the interior particle-scale velocity filter (bodies.shift)
+    p_floor: float = 0.0  # mps.pressure_floor: Pa, the lowest pressure a fluid or wall particle keeps (0 = the clamp)
     sound_speed: float = 0.0  # mps.sound_speed: m/s, the PPE's acoustic term 1/(c dt)^2 (0 = incompressible)
     shift_velocity: int = 0  # mps.shift_scale: 1 = dr scales with |u| dt (Skillen et al. 2013)
     shift_taylor: int = 0  # mps.shift_velocity: 1 = a shifted particle takes the velocity at its new position

@@ -53,7 +53,7 @@ SKIP_MARGIN = 1.0 + 1e-9
 _FLOATS = ("dt", "rho", "nu", "g", "re_n", "re_lap", "n0", "lap_scale", "d_over_n0", "fmag0",
            "alpha", "beta", "delta", "beta_wall", "gamma", "coll_d2", "coll_wall_d2", "restitution",
            "dim", "l0", "shift_coef", "fallback_det", "stab_coef", "visc_scale", "surface_offset", "lap_full",
-           "stab_normal", "sound_speed", "stab_gate", "vel_filter")
+           "stab_normal", "sound_speed", "stab_gate", "vel_filter", "p_floor")
 _INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zero
          "gradient",  # GRADIENTS
          "shift",  # SHIFTS
@@ -473,14 +473,15 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
 
 
 @body
-def finish_surface(i, p, ptype, surf, ps):
-    """Negative pressure -> 0 and surface -> its Dirichlet value ps_i (0 unless mps.surface_offset),
-    for fluid and wall particles."""
+def finish_surface(i, p, ptype, surf, ps, c):
+    """Pressure below ``c.p_floor`` -> p_floor (0, the paper's clamp of negative pressures, unless
+    mps.pressure_floor) and surface -> its Dirichlet value ps_i (0 unless mps.surface_offset), for fluid
+    and wall particles."""
     if ptype[i] != DUMMY:
         if surf[i] != 0:
             p[i] = ps[i]
-        elif p[i] < 0.0:
-            p[i] = 0.0
+        elif p[i] < c.p_floor:
+            p[i] = c.p_floor
 
 
 @body

@@ -256,9 +256,9 @@ def assemble_ppe(pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
 
 @njit(parallel=True, cache=True)
 def finish_pressure(p, ptype, surf, ps, parent, pos, c, mo):
-    """Surface and negative pressures first (every particle), then the dummies, which read them."""
+    """Surface and below-floor (negative) pressures first (every particle), then the dummies, which read them."""
     for i in prange(p.shape[0]):
-        B.finish_surface(i, p, ptype, surf, ps)
+        B.finish_surface(i, p, ptype, surf, ps, c)
     for i in prange(p.shape[0]):
         B.finish_dummy(i, p, ptype, parent, pos, c, mo)
 

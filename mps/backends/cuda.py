@@ -444,7 +444,7 @@ class CUDABackend(Backend):
         return int(scal[self.CK.IT]), float(scal[self.CK.RES])
 
     def finish_pressure(self, st, mo):
-        self._launch(self.K.finish_surface, st.size)(st.d_p, st.d_ptype, st.d_surf, st.d_ps)
+        self._launch(self.K.finish_surface, st.size)(st.d_p, st.d_ptype, st.d_surf, st.d_ps, st.c)
         self._launch(self.K.finish_dummies, st.size)(st.d_p, st.d_ptype, st.d_parent, st.d_pos, st.c,
                                                      tuple(float(v) for v in mo))
         st.version += 1

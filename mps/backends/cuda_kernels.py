@@ -448,10 +448,10 @@ def build(dtype_name: str, tpb: int) -> SimpleNamespace:
             b_ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs)
 
     @cuda.jit
-    def finish_surface(p, ptype, surf, ps):
+    def finish_surface(p, ptype, surf, ps, c):
         i = cuda.grid(1)
         if i < p.shape[0]:
-            b_finish_surface(i, p, ptype, surf, ps)
+            b_finish_surface(i, p, ptype, surf, ps, c)
 
     @cuda.jit
     def finish_dummies(p, ptype, parent, pos, c, mo):
@@ -711,7 +711,7 @@ def signatures(dtype_name: str) -> dict:
         "pcg_update": (D, D, D, D, D, S, P, i64, P, D, i64),
         "pcg_direction": (D, D, P, i64, D, i64, float64, float64),
         "pcg_finish": (D, S, D),
-        "finish_surface": (S, I8, I8, S),
+        "finish_surface": (S, I8, I8, S, C),
         "finish_dummies": (S, I8, I32, V, C, MO),
         "wall_pressure_fluid": (V, S, I8, I32, I32, C, MO, S),
         "pressure_correct": (V, V, S, I8, I32, I32, C, V, V),

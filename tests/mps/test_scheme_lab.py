@@ -487,3 +487,29 @@ def test_sound_speed_is_range_checked():
         with pytest.raises(C.ConfigError, match=r"mps\.sound_speed .*0 \(incompressible\) or 1 <= c <= 1500"):
             resolve_config("cylinder_sway_2d", [{"mps": {"sound_speed": bad}}])
     assert resolve_config("cylinder_sway_2d", [{"mps": {"sound_speed": 30.0}}]).mps.sound_speed == 30.0
+
+
+def test_pressure_floor_keeps_negative_pressures_down_to_the_floor_only():
+    """mps.pressure_floor: after the PPE solve a fluid or wall particle keeps a pressure down to the floor
+    (0 = the paper's clamp of negative pressures); a surface particle takes its Dirichlet value whatever the
+    floor; a dummy's hydrostatic extrapolation stays >= 0 (physics.kernels.hydrostatic_extrapolation); the range is checked with the key."""
+    from mps.physics.kernels import DUMMY, WALL
+    lc = LatticeConstants.build(2, L0, 2.1, 3.1)
+    ptype = np.array([FLUID, FLUID, WALL, FLUID, DUMMY], np.int8)
+    surf = np.array([0, 0, 0, 1, 0], np.int8)
+    ps = np.zeros(5)
+    parent = np.array([0, 1, 2, 3, 2], np.int32)
+    pos = np.zeros((5, 3))
+    mo = (0.0,) * 6
+    solved = np.array([-50.0, -500.0, -50.0, -30.0, 7.0])
+    for floor, want in ((0.0, [0.0, 0.0, 0.0, 0.0, 0.0]), (-100.0, [-50.0, -100.0, -50.0, 0.0, 0.0])):
+        p = solved.copy()
+        K.finish_pressure(p, ptype, surf, ps, parent, pos, _consts(lc)._replace(p_floor=floor, g=9.81), mo)
+        assert np.allclose(p, want), (floor, p)
+    cfg = resolve_config("cylinder_sway_2d", [{"mps": {"pressure_floor": -200.0}}])
+    from mps.step import step_params
+    assert B.consts(step_params(cfg)[0]).p_floor == -200.0
+    assert B.consts(step_params(resolve_config("cylinder_sway_2d", []))[0]).p_floor == 0.0
+    for bad in (10.0, -2.0e5):
+        with pytest.raises(C.ConfigError, match="mps.pressure_floor"):
+            resolve_config("cylinder_sway_2d", [{"mps": {"pressure_floor": bad}}])
