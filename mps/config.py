@@ -108,6 +108,8 @@ class MPS:
     divergence: str = "standard"  # the PPE source's div u*: "standard" (D/n0 sum_j W (u_j - u_i).r_ij / r^2, the paper)
     #                               | "corrected": (1/n0) sum_j W (u_j - u_i).(C_i r_ij) / r^2 with the gradient's
     #                               corrective matrix C_i, exact for a linear u on any neighbourhood (2D; bodies.ppe_row)
+    #                               | "corrected_off_contact": the same except in rows with both a wall and a free-surface
+    #                               neighbour (the contact line), which keep the standard form (issue 11, session 21)
     viscous: str = "laplacian"  # "laplacian": nu <lap u> of eq. (5) (the paper) | "central": pairwise-central form
     #                             nu visc_scale sum_j ((u_j - u_i).e_ij) e_ij W, which dissipates 2 mu e:e (kernels.central_viscous_coef)
     wall_pressure: str = "solved"  # wall pressure of the force integral and the probes: "solved" (the wall rows of the
@@ -152,7 +154,7 @@ CHOICES = {
     ("mps", "viscous"): ("laplacian", "central"),
     ("mps", "ppe_void"): ("neumann", "dirichlet"),
     ("mps", "ppe_moment"): ("none", "fluid", "all"),
-    ("mps", "divergence"): ("standard", "corrected"),
+    ("mps", "divergence"): ("standard", "corrected", "corrected_off_contact"),
     ("mps", "stab_surface"): ("pressure", "gravity"),
     ("mps", "wall_pressure"): ("solved", "fluid"),
     ("mps", "shift_scale"): ("constant", "velocity"),
@@ -202,6 +204,13 @@ SCHEMES = {
                                              "collision": True, "stab_normal": 0.5, "stab_coef": 0.3,
                                              "sound_speed": 40.0, "divergence": "corrected",
                                              "collision_distance": 0.9, "collision_wall_distance": 0.8},
+    # the same with the standard divergence in the contact line's rows (mps.divergence = "corrected_off_contact"): the
+    # previous set's small waves carry bursts (a contact-line particle shot along the wall, raw Fx 4-6x the load, the
+    # kinetic energy doubled); this one has none, at the same free decay (session 21)
+    "corrected_ops_n05_k03_c40_divoc_coll09": {"gradient": "corrected_stab", "shift": "ops", "shift_coef": 0.02,
+                                               "collision": True, "stab_normal": 0.5, "stab_coef": 0.3,
+                                               "sound_speed": 40.0, "divergence": "corrected_off_contact",
+                                               "collision_distance": 0.9, "collision_wall_distance": 0.8},
 }
 
 

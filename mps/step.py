@@ -48,7 +48,7 @@ import numpy as np
 
 from .backends.base import PPE_SOLVERS, StepParams
 from .config import Config
-from .backends.bodies import GRADIENTS, PPE_MOMENTS, SHIFTS
+from .backends.bodies import DIVERGENCES, GRADIENTS, PPE_MOMENTS, SHIFTS
 from .physics.lattice import LatticeConstants
 from .physics.motion import RigidState
 
@@ -107,7 +107,7 @@ def step_params(cfg: Config) -> tuple[StepParams, LatticeConstants]:
         viscous_central=int(m.viscous == "central"), visc_scale=lc.central_scale,
         surface_offset=m.surface_offset * m.dx,
         void_dirichlet=int(m.ppe_void == "dirichlet"), lap_full=lc.lap_scale * lc.n0_lap,
-        lap_moment=PPE_MOMENTS[m.ppe_moment], div_corrected=int(m.divergence == "corrected"),
+        lap_moment=PPE_MOMENTS[m.ppe_moment], div_corrected=DIVERGENCES[m.divergence],
         wall_pressure_fluid=int(m.wall_pressure == "fluid"),
         gamma_set=m.gamma, liquid_height=cfg.liquid_height,
     )

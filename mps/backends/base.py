@@ -67,7 +67,7 @@ class StepParams:
     surface_offset: float = 0.0  # mps.surface_offset x l0 [m]: surface particles get P_s = offset |dP/dn|
     void_dirichlet: int = 0  # mps.ppe_void: 1 = the PPE's missing neighbours count as Dirichlet P = 0
     lap_moment: int = 0  # mps.ppe_moment: 0 none, 1 fluid rows, 2 fluid and wall rows (bodies.ppe_row)
-    div_corrected: int = 0  # mps.divergence: 1 = the PPE source's divergence with the corrective matrix C_i (bodies.ppe_row)
+    div_corrected: int = 0  # mps.divergence: bodies.DIVERGENCES (1 = with the corrective matrix C_i, 2 = not at the contact line)
     lap_full: float = 0.0  # lap_scale x n0 at the Laplacian's radius: the full lattice's weight sum [1/m^2]
     viscous_central: int = 0  # mps.viscous: 1 = the pairwise-central viscous form
     visc_scale: float = 0.0  # its lattice constant 2 / sum_j W x^2 z^2 / r^2 (LatticeConstants.central_scale) [1/m^2]

@@ -44,6 +44,7 @@ from ..physics.kernels import (
 GRADIENTS = {"symmetric": 0, "difference": 1, "corrected": 2, "corrected_stab": 3, "corrected_pair": 4}
 SHIFTS = {"none": 0, "fickian": 1, "ops": 2}
 PPE_MOMENTS = {"none": 0, "fluid": 1, "all": 2}
+DIVERGENCES = {"standard": 0, "corrected": 1, "corrected_off_contact": 2}
 #: det(D M_i) below which the corrective matrix falls back to D I (sparse / one-sided neighbourhoods)
 CORRECTION_FALLBACK_DET = 0.3
 #: a pair with r^2 > (SKIP_MARGIN re)^2 is certainly outside the kernel (sqrt(r^2) >= re, so W = 0 exactly)
@@ -63,7 +64,7 @@ _INTS = ("dummy_mode",  # 0 hydrostatic extrapolation, 1 the wall's value, 2 zer
          "void_dirichlet",  # 1: the PPE Laplacian counts missing (void) neighbours as P = 0 (mps.ppe_void)
          "shift_taylor",  # 1: a shifted particle takes the velocity at its new position (mps.shift_velocity)
          "lap_moment",  # mps.ppe_moment: 0 none, 1 the fluid rows, 2 fluid and wall rows (bodies.ppe_row)
-         "div_corrected",  # 1: the PPE source's divergence with the corrective matrix (mps.divergence; bodies.ppe_row)
+         "div_corrected",  # 1: the PPE source's divergence with the corrective matrix, 2: not at the contact line (mps.divergence; bodies.ppe_row)
          "stab_gravity")  # 1: corrected_stab's restoring term near the surface times rho g / |grad P| (mps.stab_surface = "gravity")
 #: the run's constants, every stage reads them from here (float64, the integer switches int64)
 Consts = namedtuple("Consts", _FLOATS + _INTS)
@@ -377,6 +378,10 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
     which is exact for a linear u on any neighbourhood: eq. (7)'s D/n0 form reads a divergence-free linear field
     u_j - u_i = H r_ij as (D/n0) tr(H M_i) with M_i = sum_j W r_ij (x) r_ij / r^2, not zero where the neighbourhood is
     truncated (under the surface) or disordered (issue 11, session 16).  On the full lattice the two are equal.
+    With ``c.div_corrected == 2`` (mps.divergence = "corrected_off_contact") a row with both a wall or dummy neighbour
+    (within re_n) and a free-surface fluid neighbour (within re_lap), i.e. at the contact line, keeps eq. (7)'s form:
+    there the corrective matrix of a one-sided, truncated neighbourhood amplified the divergence into bursts of one
+    particle shot along the wall at 1-2 m/s (issue 11, session 21).
     """
     active = ptype[i] != DUMMY and surf[i] == 0
     d = 0.0
@@ -384,8 +389,9 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
     bd = 0.0
     wsum = 0.0
     near_surface = False
+    near_wall = False
     moment = active and (c.lap_moment == 2 or (c.lap_moment == 1 and ptype[i] == FLUID))
-    cdiv = active and c.div_corrected == 1
+    cdiv = active and c.div_corrected != 0
     txx = 0.0  # sum_j W (u_j - u_i)_a (r_ij)_b / r^2: the corrected divergence's sums (c.div_corrected)
     txz = 0.0
     tzx = 0.0
@@ -424,6 +430,8 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
                 mxz += wn * dx * dz / r2
                 mzz += wn * dz * dz / r2
             if cdiv:
+                if ptype[j] != FLUID:
+                    near_wall = True
                 wr = wn / r2
                 dux = vel[j, 0] - vel[i, 0]
                 duz = vel[j, 2] - vel[i, 2]
@@ -454,7 +462,7 @@ def ppe_row(i, pos, vel, ptype, surf, n, ptr, idx, c, ps, p, diag, vals, rhs):
         if c.sound_speed > 0.0:
             kap = 1.0 / (c.sound_speed * c.dt * c.sound_speed * c.dt)
         diag[i] = d + kap
-        if cdiv:
+        if cdiv and not (c.div_corrected == 2 and near_surface and near_wall):
             qxx, qxz, qzz = corrective_inverse_2d(mxx / c.n0, mxz / c.n0, mzz / c.n0, c.dim, c.fallback_det)
             div = (qxx * txx + qxz * (txz + tzx) + qzz * tzz) / c.n0
         rhs[i] = -ppe_source(div, n[i], c.n0, c.gamma, c.rho, c.dt) + bd + kap * p[i]

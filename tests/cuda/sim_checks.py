@@ -43,10 +43,10 @@ CASE_2D = ("cylinder_sway_2d", {"mps": {"dx": 0.03}})
 CASE_3D = ("cylinder_sway", {"tank": {"radius": 0.1, "length": 0.05}, "mps": {"dx": 0.025}})
 #: the stages up to the PPE once more with the scheme options of session 6 that change them
 #: (mps.viscous, mps.surface_offset, mps.ppe_void: issue 11; mps.sound_speed: session 11; mps.ppe_moment: session 15;
-#: mps.divergence: session 16)
+#: mps.divergence: session 16; "corrected_off_contact", which takes both branches: session 21)
 CASE_2D_OPTIONS = ("cylinder_sway_2d", {"mps": {"dx": 0.03, "viscous": "central", "surface_offset": 0.5,
                                                "ppe_void": "dirichlet", "sound_speed": 30.0, "ppe_moment": "all",
-                                               "divergence": "corrected"}})
+                                               "divergence": "corrected_off_contact"}})
 #: one step through the force with the wall pressure taken from the fluid side (mps.wall_pressure), in a tank
 #: that sways, heaves and pitches about an off-centre pivot (a motion table: move_walls, the dummies' and the
 #: fluid-side extrapolation with the rigid acceleration, the turned wall integral)

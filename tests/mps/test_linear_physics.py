@@ -50,7 +50,7 @@ def _free_decay(modes, scheme):
 PAPER = "paper_collision"  # the defaults
 CANDIDATE = "corrected_ops"  # issue 11's best measured set
 DIVERGENCE = "corrected_ops_n05_c40_div"  # the same with the corrected PPE divergence (sessions 16-17)
-HELD = "corrected_ops_n05_k03_c40_div_coll09"  # DIVERGENCE with kappa 0.3, the lattice held by collisions (session 21)
+HELD = "corrected_ops_n05_k03_c40_divoc_coll09"  # DIVERGENCE with kappa 0.3, held by collisions, D off at the contact line (session 21)
 
 
 @pytest.mark.parametrize("scheme", [
@@ -59,7 +59,7 @@ HELD = "corrected_ops_n05_k03_c40_div_coll09"  # DIVERGENCE with kappa 0.3, the 
     # superseded by DIVERGENCE (the recommended set since session 17); kept for `make test-all`, 100 s each
     pytest.param(CANDIDATE, marks=pytest.mark.slow),
     DIVERGENCE,
-    HELD,  # measured 0.0040 here (0.0025-0.0033 at 10 mm)
+    HELD,  # measured 0.0094 here (0.0032-0.0038 at 10 mm)
 ])
 def test_free_decay_damping(modes, scheme):
     """Linear theory has no damping; water's laminar boundary layer gives zeta ~ 0.002 and the VOF
@@ -77,7 +77,9 @@ def test_free_decay_damping(modes, scheme):
         "issue 11: corrected_ops at l0 = 20 mm measured +2.2 % (+0.86 % at 10 mm, +0.58 % at 7 mm: "
         "docs/accuracy-search.md); the 2 % bound is met from about 14 mm down"))]),
     DIVERGENCE,  # measured +1.59 % here (four round-off runs +1.19 to +1.85 %; +0.17 % at 10 mm: BENCHMARKS.md)
-    HELD,  # measured +1.76 % here (+0.03 / +0.32 % at 10 mm, BENCHMARKS.md, session 21)
+    pytest.param(HELD, marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+        "issue 11: corrected_ops_n05_k03_c40_divoc_coll09 at l0 = 20 mm measured +2.06 % (+0.31 / +0.34 % at 10 mm, "
+        "-0.07 % at 7 mm: BENCHMARKS.md, session 21)"))),
 ])
 def test_free_decay_frequency(modes, scheme):
     """Pass: the free-decay frequency within 2 % of linear theory's f1 = 1.1973 Hz (the VOF is

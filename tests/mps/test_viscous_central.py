@@ -300,10 +300,10 @@ def test_vel_filter_leaves_a_potential_flow_alone_and_damps_particle_scale_noise
         resolve_config("standing_wave", [{"mps": {"vel_filter": 0.02}}])  # the default scheme has no shift stage
 
 
-def _source_rhs(pos, vel, surf, corrected):
+def _source_rhs(pos, vel, surf, corrected, ptype=None):
     """b of the PPE rows (gamma = 0, n = n0, no Dirichlet values): -(rho/dt) div u* of each unknown row."""
     lc = LatticeConstants.build(2, L0, 2.1, 3.1)
-    ptype = np.full(len(pos), FLUID, np.int8)
+    ptype = np.full(len(pos), FLUID, np.int8) if ptype is None else ptype
     ptr, idx = K.neighbour_list(pos, lc.re_lap)
     c = _lab_consts(lc, div_corrected=int(corrected))
     diag, vals, rhs = np.empty(len(pos)), np.empty(len(idx)), np.empty(len(pos))
@@ -350,3 +350,33 @@ def test_corrected_divergence_is_exact_for_a_divergence_free_linear_flow_under_a
     assert cfg.mps.divergence == "corrected"
     with pytest.raises(C.ConfigError, match="mps.divergence"):
         resolve_config("standing_wave", [{"mps": {"divergence": "gauss"}}])
+
+
+def test_corrected_off_contact_keeps_the_standard_divergence_at_the_contact_line_only():
+    """mps.divergence = "corrected_off_contact" (issue 11, session 21): the corrected divergence everywhere but in the
+    rows with both a wall neighbour (within re_n) and a free-surface fluid neighbour (within re_lap), where the
+    standard form of eq. (7) is kept; the corrective matrix of that one-sided, truncated neighbourhood amplified the
+    divergence into bursts.  A block under a flat surface against a wall column on its left, in a divergence-free
+    linear flow (the wall particles moving with it): no source anywhere with "corrected"; with the new form the
+    standard form's source in the contact-line corner and none elsewhere."""
+    from mps.physics.kernels import WALL
+    rho_dt = 1000.0 / 1e-3
+    a, b = 0.8, 0.3
+    pos = _grid(8)
+    x, z = pos[:, 0], pos[:, 2]
+    vel = np.zeros_like(pos)
+    vel[:, 0] = a * x + b * z
+    vel[:, 2] = b * x - a * z
+    ptype = np.where(x < -6.5 * L0, WALL, FLUID).astype(np.int8)
+    surf = ((z > 7.5 * L0) & (ptype == FLUID)).astype(np.int8)
+    std, cor, off = (_source_rhs(pos, vel, surf, k, ptype) for k in (0, 1, 2))
+    scale = rho_dt * a
+    fluid_rows = (ptype == FLUID) & (surf == 0) & (np.abs(x) < 7.5 * L0) & (z > -6.5 * L0)
+    corner = fluid_rows & (x < -6.5 * L0 + 2.05 * L0) & (z > 7.5 * L0 - 3.05 * L0)  # a wall within 2.1, the surface within 3.1 l0
+    assert corner.sum() >= 4 and (fluid_rows & ~corner).sum() > 100
+    assert np.max(np.abs(cor[fluid_rows])) < 1e-9 * scale
+    assert np.max(np.abs(off[fluid_rows & ~corner])) < 1e-9 * scale  # corrected away from the contact line ...
+    assert np.array_equal(off[corner], std[corner])  # ... standard in it, where it is not zero under the surface:
+    assert np.min(np.abs(std[corner & (z > 6.5 * L0)])) > 1e-3 * scale
+    assert resolve_config("standing_wave", [{"mps": {"divergence": "corrected_off_contact"}}]).mps.divergence == \
+        "corrected_off_contact"
