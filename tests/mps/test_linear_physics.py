@@ -150,3 +150,33 @@ def test_standing_wave_frequency_after_a_settle(scheme, capsys):
     assert info["status"] == "completed"
     assert abs(info["f_err"]) < 0.01 and abs(info["early_err"]) < 0.01, info
     assert 0.5 < info["KE_end_over_KE0"] < 1.05  # neither gaining energy nor losing most of it in 4 s
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("scheme", [
+    HELD,
+    pytest.param("corrected_ops_n05_k03_c40_div_coll09", marks=pytest.mark.xfail(strict=True, raises=AssertionError, reason=(
+        "issue 11, session 21: the corrected divergence at the contact line shoots single particles along the wall; "
+        "measured largest residual 261 N on a 42 N wave (BENCHMARKS.md)"))),
+])
+def test_small_free_wave_has_no_bursts(scheme, tmp_path, capsys):
+    """`make damping`'s small free decay (cyl:0.01:0.003, the cylinder swayed at 3 mm, 1.0 Hz, then free; about 60 s of
+    wall): after 2.5 s the raw Fx stays within half the free wave's amplitude of its 10 Hz low-passed history, and
+    the kinetic energy of no half second exceeds the median half second's by more than 30 %.  With the corrected
+    divergence in the contact line's rows a particle next to the wall was shot along it at 1.5-1.9 m/s twice in 6 s
+    (raw Fx 250 N on a 40 N wave, the kinetic energy doubled); with it off there (HELD) the largest residual is 8 N
+    (coll09 8 N, corrected_ops_n05_c40_div 24 N) and the largest half second 1.06 times the median."""
+    import json
+    trace = tmp_path / "trace.npz"
+    assert _damping_lab().main(["cyl", "--dx", "0.01", "--no-ledger", "--every", "1", "--set", "motion.amplitude=0.003",
+                                "--trace", str(trace), "--set", f"mps.scheme={scheme}"]) == 0
+    info = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert info["status"] == "completed"
+    d = np.load(trace)
+    t, fx, ke = d["t"], d["fx_wp"] * L, d["ke"]
+    lp = metrics.lowpass(t, fx, 10.0)
+    m = t > 2.5
+    amp = info["fxwp"]["amp"]
+    assert np.max(np.abs(fx[m] - lp[m])) < 0.5 * amp, (np.max(np.abs(fx[m] - lp[m])), amp)
+    windows = [ke[m][(t[m] >= a) & (t[m] < a + 0.5)].max() for a in np.arange(2.5, t[-1] - 0.49, 0.5)]
+    assert max(windows) < 1.3 * np.median(windows), (max(windows), np.median(windows))
