@@ -204,14 +204,12 @@ SCHEMES = {
                                              "collision": True, "stab_normal": 0.5, "stab_coef": 0.3,
                                              "sound_speed": 40.0, "divergence": "corrected",
                                              "collision_distance": 0.9, "collision_wall_distance": 0.8},
-    # the same with the standard divergence in the contact line's rows (mps.divergence = "corrected_off_contact"): the
-    # previous set's small waves carry bursts (a contact-line particle shot along the wall, raw Fx 4-6x the load, the
-    # kinetic energy doubled); this one has none, at the same free decay (session 21)
-    "corrected_ops_n05_k03_c40_divoc_coll09": {"gradient": "corrected_stab", "shift": "ops", "shift_coef": 0.02,
-                                               "collision": True, "stab_normal": 0.5, "stab_coef": 0.3,
-                                               "sound_speed": 40.0, "divergence": "corrected_off_contact",
-                                               "collision_distance": 0.9, "collision_wall_distance": 0.8},
 }
+# the same with the standard divergence in the contact line's rows (mps.divergence = "corrected_off_contact"): the
+# previous set's small waves carry bursts (a contact-line particle shot along the wall, raw Fx 4-6x the load, the
+# kinetic energy doubled); this one has none, at the same free decay (session 21)
+SCHEMES["corrected_ops_n05_k03_c40_divoc_coll09"] = {**SCHEMES["corrected_ops_n05_k03_c40_div_coll09"],
+                                                     "divergence": "corrected_off_contact"}
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ from mps.backends import bodies as B
 from mps.physics.kernels import FLUID
 from mps.physics.lattice import LatticeConstants
 from mps.run import build_particles, resolve_config
+from mps.step import step_params
 
 L0 = 0.01
 
@@ -412,7 +413,6 @@ def test_collision_wall_distance_sets_the_fluid_wall_pairs_threshold_only():
         K.collide(pw, vw, np.array([FLUID, WALL], np.int8), pw_ptr, pw_idx, c, out, dvw)
         assert np.isclose(out[0, 0], 0.2 if hit else -1.0), (d_fluid, d_wall, out[0])
     cfg = resolve_config("cylinder_sway_2d", [{"mps": {"collision_distance": 0.9}}])
-    from mps.step import step_params
     assert B.consts(step_params(cfg)[0]).coll_wall_d2 == pytest.approx((0.9 * cfg.mps.dx) ** 2, rel=1e-12)  # 0: the fluid's
     cfg = resolve_config("cylinder_sway_2d", [{"mps": {"collision_distance": 0.9, "collision_wall_distance": 0.8}}])
     assert B.consts(step_params(cfg)[0]).coll_wall_d2 == pytest.approx((0.8 * cfg.mps.dx) ** 2, rel=1e-12)
@@ -507,7 +507,6 @@ def test_pressure_floor_keeps_negative_pressures_down_to_the_floor_only():
         K.finish_pressure(p, ptype, surf, ps, parent, pos, _consts(lc)._replace(p_floor=floor, g=9.81), mo)
         assert np.allclose(p, want), (floor, p)
     cfg = resolve_config("cylinder_sway_2d", [{"mps": {"pressure_floor": -200.0}}])
-    from mps.step import step_params
     assert B.consts(step_params(cfg)[0]).p_floor == -200.0
     assert B.consts(step_params(resolve_config("cylinder_sway_2d", []))[0]).p_floor == 0.0
     for bad in (10.0, -2.0e5):
